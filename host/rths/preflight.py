@@ -7,6 +7,18 @@ import math
 
 
 def stability_check(desc):
+    """(verdict, text) of the pre-run check: the SDOF loop (rths.stability) when the test is
+    that special case, else the whole configured loop (rths.stability_mdof, `rths check
+    TEST.toml`); verdict None when neither models it (the text says why)."""
+    v, txt = sdof_check(desc)
+    if v is not None:
+        return v, txt
+    from .cli.characterize import mdof_check
+    v2, txt2 = mdof_check(desc, margins=False)
+    return v2, txt2 if v2 is not None else f"{txt}; {txt2}"
+
+
+def sdof_check(desc):
     """(verdict, text): verdict True stable, False unstable, None not checked.  Only an
     SDOF the stability module models: one DOF, one actuator from the ground, linear
     numerical elements, an emulated MSD specimen (or none: then the estimate k_est is the
@@ -70,6 +82,8 @@ def stability_check(desc):
     if desc.damping["kind"] == "rayleigh":
         k_tot = k_num + a["k_est"]
         c_num += 2 * desc.damping["zeta"] * math.sqrt(k_tot * m) if k_tot > 0 else 0.0
+    elif desc.damping["kind"] == "matrix":   # the given damping (was dropped: c = 0)
+        c_num += float(desc.damping["C"][0, 0])
     k, c = k_num + k_exp, c_num + c_exp
     sch = st.scheme_from_name(desc.integrator["kind"], desc.integrator["rho_inf"])
     cd = a["compensator"].get("delay")

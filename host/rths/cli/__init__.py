@@ -17,11 +17,15 @@ samples written so far are kept in the spool it names (rths.runfile.read_spool).
 
 Analysis subcommands (each has --help):
   rths gm FILE        read a PEER .AT2 record; scale, resample, export CSV
-  rths check          stability of the SDOF RTHS loop (poles, margin, critical delay)
+  rths check          stability of the SDOF RTHS loop (poles, margin, critical delay);
+                      rths check TEST.toml: the whole configured loop (MDOF)
+  rths characterize TEST.toml
+                      open-loop characterization of the actuator, then tune a compensator
   rths damper-id      identify a Maxwell damper (K_D, C_D, alpha) by PSO; KV equivalents
   rths report RUN.h5  one-page summary (PNG + HTML) of a run file
 
-Modules: analysis (gm, check, damper-id, report), sim (compile, sil), run (run),
+Modules: analysis (gm, check, damper-id, report), characterize (characterize, the MDOF
+check), sim (compile, sil), run (run),
 target (upload ... record), keys (key), sweep (sweep); common holds the shared options
 and exit codes.  Every command imports what it needs when it runs, so `rths --version`
 and `rths --help` import neither numpy, scipy nor matplotlib.
@@ -35,10 +39,10 @@ import argparse
 import sys
 
 from .. import __version__
-from . import analysis, keys, run, sim, sweep, target
+from . import analysis, characterize, keys, run, sim, sweep, target
 from .common import EXIT_DISK, EXIT_FAIL, EXIT_USAGE, link_exit
 
-GROUPS = (analysis, keys, sweep, sim, run, target)  # order of the help listing
+GROUPS = (analysis, characterize, keys, sweep, sim, run, target)  # order of the help listing
 
 
 def build_parser():

@@ -50,6 +50,9 @@ def _is_number(text) -> bool:
 def _cmd_check(a):
     import math
     from .. import stability as st
+    if a.test:                      # the whole configured loop of a test file (MDOF)
+        from .characterize import cmd_check_file
+        return cmd_check_file(a.test)
     sch = st.scheme_from_name(a.scheme, a.rho)
     if a.period is not None:
         m, c, k = st.sdof_from_period(a.period, a.zeta, a.m)
@@ -148,7 +151,11 @@ def register(sub):
     c = sub.add_parser("check", help="stability of the SDOF RTHS loop",
                        description="Poles of the discrete loop (integrator + compensator + actuator delay + "
                                    "experimental spring), margin = 1 - max|z|, critical delay by bisection. "
-                                   "Exit status 4 when unstable.")
+                                   "Exit status 4 when unstable.  With TEST.toml: the whole configured loop "
+                                   "(MDOF numerical substructure and integrator, the actuator model, the "
+                                   "compensator or LTI controller; exit 1 when a part is not modelled).")
+    c.add_argument("test", nargs="?", help="TEST.toml: check the whole configured loop (MDOF numerical "
+                                           "substructure, integrator, actuator model, compensator) instead")
     c.add_argument("--scheme", default="cr", help="cr, kr-alpha, mkr-alpha, newmark-explicit (default cr)")
     c.add_argument("--rho", type=float, default=1.0, help="rho_inf for KR-/MKR-alpha (default 1)")
     c.add_argument("--m", type=_q("kg"), default=1.0, help="mass (\"1000 kg\"; a number is kg; default 1)")
