@@ -26,6 +26,10 @@ mkdir -p "$b/build/lib" "$b/build/gen/python"
 install -m 0755 "$so" "$b/build/lib/librthssil.so"
 strip --strip-unneeded "$b/build/lib/librthssil.so"
 cp -r build/gen/python/rths_lcm "$b/build/gen/python/"
+# the Java types for lcm-spy (rths spy), when the JDK built them
+if [ -f build/gen/java/rths_lcm.jar ]; then
+  mkdir -p "$b/build/gen/java" && cp build/gen/java/rths_lcm.jar "$b/build/gen/java/"
+fi
 find "$b" -name __pycache__ -prune -exec rm -rf {} +
 ( cd "$b" && { echo "# rths wheel bundle $ver (deploy/build-wheel.sh): files the host reads, source-tree paths"; \
   find . -type f ! -name MANIFEST | sed 's|^\./||' | LC_ALL=C sort; } > MANIFEST )
@@ -33,11 +37,13 @@ find "$b" -name __pycache__ -prune -exec rm -rf {} +
 sed -i "s/^version = \".*\"/version = \"$ver\"/" "$stage/pyproject.toml"
 sed -i "s/^__version__ = \".*\"/__version__ = \"$ver\"/" "$stage/rths/__init__.py"
 grep -q "^__version__ = \"$ver\"" "$stage/rths/__init__.py" || { echo "wheel: cannot set __version__" >&2; exit 1; }
-cat >> "$stage/pyproject.toml" <<EOT
-
-[tool.setuptools.package-data]
-rths = ["_bundle/MANIFEST", "_bundle/**/*"]
-EOT
+# the bundle joins the package data host/pyproject.toml declares (the monitor's page assets)
+bundle_data='rths = ["_bundle/MANIFEST", "_bundle/**/*"]'
+if grep -q '^\[tool\.setuptools\.package-data\]' "$stage/pyproject.toml"; then
+  sed -i "/^\[tool\.setuptools\.package-data\]/a $bundle_data" "$stage/pyproject.toml"
+else
+  printf '\n[tool.setuptools.package-data]\n%s\n' "$bundle_data" >> "$stage/pyproject.toml"
+fi
 "$py" -m pip wheel -q --no-deps -w "$out" "$stage" \
   -C--build-option=--plat-name=linux_x86_64 -C--build-option=--python-tag=py3 >"$out/build.log" 2>&1 || {
   tail -20 "$out/build.log" >&2; echo "wheel: pip wheel failed ($out/build.log)" >&2; exit 1; }

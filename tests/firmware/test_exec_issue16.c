@@ -21,6 +21,7 @@
 #include "rths/lti.h"
 #include "rths/safe_ind.h"
 #include "rths/setup.h"
+#include "rths/telem_select.h"
 #include "rths/units.h"
 
 #ifdef RTHS_SANITIZE
@@ -548,12 +549,47 @@ static void test_staging_refuses(void **st) {
   expect_reject(&s, RTHS_E_CTL_PARAM, "actuator[].disp_scale");
 }
 
+
+/* ---- telemetry subset ------------------------------------------------------------------ */
+
+/* The channels a configuration publishes (rths_exec_telem_select) include those of its
+ * parts: lti.sat with an LTI compensator, the pose coordinates of a setup, the indicator's
+ * three; none of them without. */
+static int selected(const char *name) {
+  uint16_t idx[RTHS_TELEM_CHANNELS];
+  const uint32_t n = rths_exec_telem_select(&X, idx, RTHS_TELEM_CHANNELS);
+  for (uint32_t k = 0; k < n; ++k)
+    if (strcmp(rths_telem_name(idx[k]), name) == 0) return 1;
+  return 0;
+}
+
+static void test_telemetry_subset_names_the_parts(void **st) {
+  (void)st;
+  spec s;
+  spec_default(&s);
+  load(&s);
+  assert_false(selected("lti.sat"));
+  assert_false(selected("ind.ratio"));
+  assert_false(selected("setup.ux"));
+  spec_default(&s);
+  s.lti = 1;
+  s.ind = 1;
+  load(&s);
+  assert_true(selected("lti.sat"));
+  assert_true(selected("ind.ratio") && selected("ind.e_inj") && selected("ind.e_diss"));
+  setup_spec(&s);
+  load(&s);
+  assert_true(selected("setup.ux") && selected("setup.rz"));
+  assert_false(selected("setup.uy"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lti_cascade_in_the_tick_is_the_library),
       cmocka_unit_test(test_setup_strokes_pose_and_forces),
       cmocka_unit_test(test_indicator_holds_beyond_the_critical_delay),
       cmocka_unit_test(test_staging_refuses),
+      cmocka_unit_test(test_telemetry_subset_names_the_parts),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

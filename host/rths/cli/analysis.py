@@ -120,6 +120,18 @@ def _cmd_damper_id(a):
 
 
 def _cmd_report(a):
+    from ..runreport import ReportError, is_run_file, report_run
+    if is_run_file(a.file) and not (a.desired or a.measured or a.force):
+        try:
+            r = report_run(a.file, a.out, pdf=a.pdf)
+        except ReportError as e:
+            print(f"rths report: {e}", file=sys.stderr)
+            return 2
+        for k, v in r["facts"].items():
+            print(f"{k}: {v}")
+        print(f"wrote {r['png']}, {r['html']}" + (f" and {r['pdf']}" if r["pdf"] else "")
+              + f" ({len(r['pngs'])} figures)")
+        return 0
     from ..report import report_from_h5
     r = report_from_h5(a.file, a.out, desired=a.desired, measured=a.measured, force=a.force)
     for k, v in r["indices"].items():
@@ -201,11 +213,17 @@ def register(sub):
     overwrite_opt(d)
     d.set_defaults(func=_cmd_damper_id)
 
-    r = sub.add_parser("report", help="one-page summary of a run file",
-                       description="Read /channels/<name> datasets of an HDF5 run file and write a PNG + HTML summary.")
+    r = sub.add_parser("report", help="report of a run file (PNG, one self-contained HTML, optional PDF)",
+                       description="Report of an rths run file: test name, final state, samples lost, "
+                                   "software version, sensor noise, tick timing, and figures in engineering "
+                                   "units (desired vs measured, tracking error and its FFT, synchronization "
+                                   "subspace, hysteresis per actuator, ATS estimates, story drifts, tick "
+                                   "duration histogram).  Other HDF5 files (or --desired/--measured/--force): "
+                                   "the one-page summary of /channels/<name> datasets.")
     r.add_argument("file")
     r.add_argument("--out", help="output folder (default: beside the file)")
     r.add_argument("--desired", help="desired-displacement channel name")
     r.add_argument("--measured", help="measured-displacement channel name")
     r.add_argument("--force", help="force channel name")
+    r.add_argument("--pdf", action="store_true", help="also write report.pdf (rths run files)")
     r.set_defaults(func=_cmd_report)

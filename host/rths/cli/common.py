@@ -203,11 +203,30 @@ class SpoolPump:
             rec = self.t._rec
             new = rec[self.k:] if rec is not None else []
             self.k += len(new)
-        for first, ns, nc, raw in new:
+        pos = {n: j + 1 for j, n in enumerate(self.names)}
+        for i, b in enumerate(new):
+            first, ns, nc, raw = b
+            cols = self._columns(b, nc, pos)
+            if cols is None:                      # its channel table has not arrived yet: next time
+                with self.t._cv:
+                    self.k -= len(new) - i
+                break
             a = np.full((ns, 1 + len(self.names)), np.nan)
             a[:, 0] = first + np.arange(ns)
-            a[:, 1:1 + nc] = np.frombuffer(raw, dtype=">f8").reshape(ns, nc)[:, :len(self.names)]
+            a[:, cols] = np.frombuffer(raw, dtype=">f8").reshape(ns, nc)[:, :len(cols)]
             self.spool.append(a)
+
+    def _columns(self, b, nc, pos):
+        """Spool columns of batch b's channels (its channel table: the configuration's
+        channels, docs/target-pc.md "Channels with names on the bus"); None when unknown."""
+        tid = getattr(b, "table_id", None)
+        tab = self.t.table(tid) if tid is not None else None
+        if tab is not None:
+            return [pos[n] for n in tab.names if n in pos][:nc]
+        from ..link.client import ChannelTable
+        if tid is None or tid == ChannelTable.whole().table_id:
+            return list(range(1, 1 + min(nc, len(self.names))))
+        return None
 
     def stop(self):
         """Stop copying (after a last drain); the spool stays open for runfile.finish."""

@@ -141,7 +141,7 @@ def _finish(a, desc, blob, text, path, spool, rec, st, st0, st1, lost_target, in
               f"mean {st1.mean_wake_ns / 1000:.1f} us, tick worst {st1.worst_tick_ns / 1000:.1f} us, "
               f"stale reads {st1.stale_reads}, telemetry dropped {st1.telem_dropped}")
     try:
-        runfile.finish(spool, data, toml_text=text, blob=blob, summary=s, mat=a.mat,
+        runfile.finish(spool, data, toml_text=text, blob=blob, summary=s, mat=a.mat, monitor=desc.monitor,
                        attrs={"kind": "run", "test_name": desc.name, "rate_hz": desc.rate_hz,
                               "lcm_url": a.lcm_url})
     except runfile.DiskFull as e:

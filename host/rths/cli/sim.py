@@ -40,7 +40,7 @@ def _cmd_sil(a):
     print_summary(s)
     try:
         runfile.write_spooled(path, data, columns=["seq"] + [k for k in data if k != "seq"],
-                              toml_text=text, blob=blob, summary=s, mat=a.mat,
+                              toml_text=text, blob=blob, summary=s, mat=a.mat, monitor=desc.monitor,
                               attrs={"kind": "sil", "test_name": desc.name, "rate_hz": desc.rate_hz})
     except runfile.DiskFull as e:
         return report_disk_full(e)
