@@ -228,9 +228,14 @@ def test_udp_watchdog_holds_on_a_silent_target(netns, tmp_path):
         _stop(tp)
         _stop(emu)
     e = json.loads((tmp_path / "emu.json").read_text())
-    assert e["watchdog_trips"] == 1, e
-    assert [k for _, k in e["events"]].count("w") == 1
-    assert "watchdog: no command for 20.0 ms while enabled: holding" in (tmp_path / "emu.log").read_text()
+    log = (tmp_path / "emu.log").read_text()
+    # the kill is the last silence: the last event is a watchdog trip at the last command,
+    # and the hold was never released (earlier trips: this VM stalls the target > 20 ms
+    # now and then; each of those was released when commands resumed)
+    assert e["watchdog_trips"] >= 1 and e["events"][-1][1] == "w", e
+    assert e["events"][-1][0] == e["exchanges"] + e["skipped"], e
+    assert log.count("holding") == log.count("commands resumed") + 1, log
+    assert "watchdog: no command for 20.0 ms while enabled: holding" in log
     print(f"\nwatchdog: silent target detected after {detected * 1e3:.0f} ms (watchdog 20 ms; "
           "includes this test's polling of the log)")
 
