@@ -65,6 +65,12 @@ const rths_emu_config *rths_lab_config(const rths_lab *lab);
 RTHS_MUST_CHECK rths_status rths_lab_step(rths_lab *lab, const double *cmd_disp,
                                          const double *cmd_current);
 const rths_emu_meas *rths_lab_meas(const rths_lab *lab);
+/* The readings as the lab's data acquisition delivers them (what a peer publishes and the
+ * backend's read returns): rths_lab_meas() itself, or, with [actuator.calibration]
+ * (act_cal) or emulated sensor offsets (emu_daq) in the blob, in lab units: the
+ * calibration the firmware applies, inverted, of the readings plus the sensors' true
+ * offsets.  Commands given to rths_lab_step are then lab units as well. */
+const rths_emu_meas *rths_lab_readings(const rths_lab *lab);
 /* I/O faults scheduled for the latest readings: RTHS_LAB_IO_ERROR | RTHS_LAB_INTERLOCK */
 uint32_t rths_lab_io(const rths_lab *lab);
 

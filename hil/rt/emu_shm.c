@@ -68,7 +68,7 @@ int emu_run_shm(rths_lab *lab, const char *shm, double rate, double wait_s, stat
   memset(cmd, 0, sizeof cmd);
   memset(cur, 0, sizeof cur);
   const int64_t t_loop = now_ns();
-  const rths_emu_meas *em = rths_lab_meas(lab);
+  const rths_emu_meas *em = rths_lab_readings(lab);
 
   /* 2. the exchange loop */
   while (!g_quit) {

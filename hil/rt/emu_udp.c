@@ -42,7 +42,7 @@ int emu_run_udp(rths_lab *lab, const char *spec, double wait_s, uint32_t drop_ev
   st->io = "udp";
   fprintf(stderr, "rths-emu: udp: listening on %s, receive buffer %u bytes\n", spec, (unsigned)sock.rcvbuf);
   const int n_act = rths_lab_n_act(lab);
-  const rths_emu_meas *em = rths_lab_meas(lab);
+  const rths_emu_meas *em = rths_lab_readings(lab);
   uint8_t buf[RTHS_UDP_CMD_SIZE + 64u], out[RTHS_UDP_MEAS_SIZE];
   rths_udp_cmd c;
   rths_udp_meas m;

@@ -125,6 +125,28 @@ def safety_record(a: dict, path: str) -> tuple[dict, list]:
     return r, [f"{path}.limits.{k}" for k in defaulted]
 
 
+CAL_CHANNELS = ("disp", "force", "current", "cmd", "i_cmd")
+
+
+def calibration_record(a: dict, path: str) -> dict:
+    """The ACT_CAL record of [actuator.calibration]: per channel {gain, offset, unit}, the
+    force zeroing step (zero_force, zero_ticks).  The units name the lab side (logged
+    with the test file); gains are SI per lab unit (readings) or lab units per SI unit
+    (commands)."""
+    cal = Section(dict(a["calibration"]), f"{path}.calibration", a["_raw"])
+    r = {}
+    for ch in CAL_CHANNELS:
+        s = cal.sub(ch, {})
+        r[f"{ch}_gain"] = s.field("act_cal", f"{ch}_gain")
+        r[f"{ch}_offset"] = s.field("act_cal", f"{ch}_offset")
+        s.string("unit", "-")
+        s.finish()
+    r["zero_force"] = cal.field("act_cal", "zero_force")
+    r["zero_ticks"] = cal.field("act_cal", "zero_ticks")
+    cal.finish()
+    return r
+
+
 def actuator_records(desc, k: int, a: dict, cfg: dict) -> None:
     """Fill cfg's per-actuator records for actuator k (wire values)."""
     path = f"actuator[{k}]"
@@ -140,6 +162,8 @@ def actuator_records(desc, k: int, a: dict, cfg: dict) -> None:
     if a.get("mr") is not None:
         cfg.setdefault("mr", {})[k] = mr_record(a, path)
     cfg.setdefault("act_io", {})[k] = {"disp_scale": a["disp_scale"], "use_force": 1.0 if a["use_force"] else 0.0}
+    if a.get("calibration") is not None:
+        cfg.setdefault("act_cal", {})[k] = calibration_record(a, path)
     r, defaulted = safety_record(a, path)
     cfg.setdefault("safety", {})[k] = r
     desc.defaulted_limits += defaulted

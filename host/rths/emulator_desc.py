@@ -50,8 +50,9 @@ def _act(a: Section) -> tuple[dict, dict, dict]:
     sp.finish()
     se = a.sub("sensors", {})
     sens = se.fields("emu_sensor")
+    daq = se.fields("emu_daq") if se.has("force_offset") or se.has("disp_offset") else None
     se.finish()
-    return r, s, sens
+    return r, s, sens, daq
 
 
 def emulator_records(desc, cfg: dict) -> None:
@@ -65,11 +66,13 @@ def emulator_records(desc, cfg: dict) -> None:
         raise TestFileError(f"emulator.actuator: {len(acts)} emulated actuators for "
                             f"{len(desc.actuators)} [[actuator]] entries")
     for k, a in enumerate(acts):
-        r, s, sens = _act(a)
+        r, s, sens, daq = _act(a)
         a.finish()
         cfg.setdefault("emu_act", {})[k] = r
         cfg.setdefault("emu_spec", {})[k] = s
         cfg.setdefault("emu_sensor", {})[k] = sens
+        if daq is not None:
+            cfg.setdefault("emu_daq", {})[k] = daq
     faults = []
     for f in e.subs("fault"):
         r = {"kind": f.field("emu_fault", "kind")}

@@ -109,6 +109,8 @@ def base_config() -> dict:
         if emu_spec[k] == "msd":
             c["emu_spec"][k].update({"m": 1.0, "c": 10.0, "k": 1e5})
         c.setdefault("emu_sensor", {})[k] = _defaults("emu_sensor")
+        c.setdefault("act_cal", {})[k] = _defaults("act_cal")
+        c.setdefault("emu_daq", {})[k] = _defaults("emu_daq")
     c["ats"] = {0: {**_defaults("ats"), "a_init": [1.0, 0.02, 0.0002], "a_min": [0.7, 0.0, 0.0],
                     "a_max": [1.3, 0.08, 0.0032]}}
     c["comp"][0]["kind"] = 5

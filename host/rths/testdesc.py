@@ -209,7 +209,7 @@ def _actuator(sec: Section, n: int):
          "_raw": sec.raw}
     c = sec.sub("compensator", {"kind": "none"})
     a["compensator"] = dict(c.d)
-    for part in ("ats", "mr", "iff", "limits"):
+    for part in ("ats", "mr", "iff", "limits", "calibration"):
         s = sec.sub(part, None)
         a[part] = s.d if s is not None else None
     sec.finish()

@@ -280,3 +280,48 @@ def test_udp_interlock_holds_and_refuses_reset(netns, tmp_path):
     u = udp_stats((tmp_path / "t.log").read_text())
     e = json.loads((tmp_path / "emu.json").read_text())
     assert e["interlock"] > 0 and u["interlock"] > 0
+
+
+def test_udp_zeroing_measures_the_load_cell_offset(netns, tmp_path):
+    """Zeroing over UDP: the controller's load cell reads 500 N at rest (emulated sensor
+    offset); with [actuator.calibration] zero_force the target's ARM measures it before the
+    ramp (act0.force_zero = 500 N within the held-position noise: 16 um rms x 100 kN/m),
+    subtracts it, and the run completes."""
+    import sys
+    import tomllib
+    from rths import testdesc
+    from rths.link import Target
+    sys.path.insert(0, str(ROOT / "tests" / "link"))
+    from test_soak import SOAK_TOML
+    text = SOAK_TOML.format(seconds=2.0, cycles=5, budget=1_000_000_000)
+    text += ('\n[emulator.actuator.sensors]\nforce_offset = "500 N"\n'
+             '\n[actuator.calibration]\nzero_force = true\nzero_ticks = 1024\n')
+    blob = testdesc.compile_blob(testdesc.parse(tomllib.loads(text)))
+    cfg = tmp_path / "zero.blob"
+    cfg.write_bytes(blob)
+    spec = f"udp:127.0.0.1:{free_port()}"
+    emu = subprocess.Popen([str(EMU_BIN), "--io", spec, "--config", str(cfg)],
+                           stdout=open(tmp_path / "emu.log", "w"), stderr=subprocess.STDOUT)
+    tp = subprocess.Popen([str(TARGET_BIN), "--rate", "4096", "--lcm-url", URL, "--io", spec],
+                          stdout=open(tmp_path / "t.log", "w"), stderr=subprocess.STDOUT)
+    try:
+        with Target(URL) as t:
+            t.status(timeout=3.0)
+            t.upload(blob)
+            t.load()
+            t.start_recording()
+            t.arm_and_start()
+            st = t.wait_state("DONE", "HOLD", "ABORTED", timeout=20.0)
+            time.sleep(0.3)
+            rec = t.stop_recording()
+    finally:
+        _stop(tp)
+        _stop(emu)
+    assert st.state_name == "DONE", (st.state_name, st.fault)
+    z = rec.column("act0.force_zero")
+    state = rec.column("state")
+    assert abs(z[-1] - 500.0) < 5.0, z[-1]
+    assert (z[state == 3] == z[-1]).all()                # measured before START, kept
+    f = rec.column("act0.force")[state == 3]
+    assert abs(np.median(f)) < 100.0                     # the offset is gone from the run
+    print(f"\nudp zeroing: measured load-cell offset {z[-1]:.2f} N (true 500 N)")

@@ -139,12 +139,14 @@ enum {
   RTHS_TAG_MR = 0x0033, /* MR damper controller of one actuator */
   RTHS_TAG_IFF = 0x0034, /* hybrid viscous damper: integral force feedback of the actuator stroke (seed 003) */
   RTHS_TAG_ACT_IO = 0x0035, /* specimen <-> model scaling of one actuator */
+  RTHS_TAG_ACT_CAL = 0x0070, /* I/O calibration of one actuator's channels (readings: SI = gain x lab value + offset; commands: lab value = gain x SI + offset) and the force zeroing step before ARM */
   RTHS_TAG_SAFETY = 0x0040, /* limits of one actuator (0 disables an optional check) */
   RTHS_TAG_SAFETY_GLOBAL = 0x0041, /* limits of the whole run */
   RTHS_TAG_EMU_GLOBAL = 0x8001, /* the emulated laboratory */
   RTHS_TAG_EMU_ACT = 0x8002, /* emulated actuator */
   RTHS_TAG_EMU_SPEC = 0x8003, /* emulated specimen of one actuator */
   RTHS_TAG_EMU_SENSOR = 0x8004, /* emulated sensors of one actuator: reading = adc(true + noise) */
+  RTHS_TAG_EMU_DAQ = 0x8020, /* the emulated lab's data acquisition of one actuator: its sensors' true offsets (the lab delivers readings through the actuator's [actuator.calibration], inverted) */
   RTHS_TAG_EMU_FAULT = 0x8005, /* a scheduled sensor or laboratory I/O fault */
   RTHS_TAG_EMU_FIRST = 0x8000
 };
@@ -370,6 +372,22 @@ typedef struct {
   uint32_t use_force; /* false: the measured force is logged but does not enter the model */
 } rths_cfg_act_io;
 void rths_cfg_act_io_default(rths_cfg_act_io *r);
+/* 0x0070 ACT_CAL: I/O calibration of one actuator's channels (readings: SI = gain x lab value + offset; commands: lab value = gain x SI + offset) and the force zeroing step before ARM (actuator) */
+typedef struct {
+  double disp_gain; /* m per lab unit of the displacement reading (nonzero) */
+  double disp_offset; /* displacement at lab value 0, m */
+  double force_gain; /* N per lab unit of the load-cell reading (nonzero) */
+  double force_offset; /* force at lab value 0 (before zeroing), N */
+  double current_gain; /* A per lab unit of the MR current reading (nonzero) */
+  double current_offset; /* current at lab value 0, A */
+  double cmd_gain; /* lab units per m of the displacement command (nonzero) */
+  double cmd_offset; /* lab value of the command 0 m */
+  double i_cmd_gain; /* lab units per A of the MR current command (nonzero) */
+  double i_cmd_offset; /* lab value of the current command 0 A */
+  uint32_t zero_force; /* ARM first measures the force offset with the actuator held (load-cell tare), subtracts it from then on and logs it (channel act{k}.force_zero) */
+  uint32_t zero_ticks; /* ticks averaged by the zeroing step */
+} rths_cfg_act_cal;
+void rths_cfg_act_cal_default(rths_cfg_act_cal *r);
 /* 0x0040 SAFETY: limits of one actuator (0 disables an optional check) (actuator) */
 typedef struct {
   double x_min; /* lower stroke limit, m */
@@ -515,6 +533,12 @@ typedef struct {
   double current_full_scale; /* ADC full scale, A */
 } rths_cfg_emu_sensor;
 void rths_cfg_emu_sensor_default(rths_cfg_emu_sensor *r);
+/* 0x8020 EMU_DAQ: the emulated lab's data acquisition of one actuator: its sensors' true offsets (the lab delivers readings through the actuator's [actuator.calibration], inverted) (actuator) */
+typedef struct {
+  double force_offset; /* load-cell offset: reading = true force + offset (what the zeroing step removes), N */
+  double disp_offset; /* displacement transducer offset: reading = true displacement + offset, m */
+} rths_cfg_emu_daq;
+void rths_cfg_emu_daq_default(rths_cfg_emu_daq *r);
 /* 0x8005 EMU_FAULT: a scheduled sensor or laboratory I/O fault (list) */
 typedef struct {
   rths_cfg_enum_emu_fault kind; /* fault */
@@ -582,6 +606,8 @@ typedef struct {
   rths_cfg_iff iff[RTHS_MAX_ACT];
   uint32_t have_act_io[RTHS_MAX_ACT];
   rths_cfg_act_io act_io[RTHS_MAX_ACT];
+  uint32_t have_act_cal[RTHS_MAX_ACT];
+  rths_cfg_act_cal act_cal[RTHS_MAX_ACT];
   uint32_t have_safety[RTHS_MAX_ACT];
   rths_cfg_safety safety[RTHS_MAX_ACT];
   uint32_t have_safety_global;
@@ -594,6 +620,8 @@ typedef struct {
   rths_cfg_emu_spec emu_spec[RTHS_MAX_ACT];
   uint32_t have_emu_sensor[RTHS_MAX_ACT];
   rths_cfg_emu_sensor emu_sensor[RTHS_MAX_ACT];
+  uint32_t have_emu_daq[RTHS_MAX_ACT];
+  rths_cfg_emu_daq emu_daq[RTHS_MAX_ACT];
   uint32_t n_emu_fault;
   rths_cfg_view emu_fault[RTHS_EMU_MAX_FAULTS];
   /* index (pass 1) */
@@ -613,12 +641,14 @@ typedef struct {
   rths_cfg_view ix_mr[RTHS_MAX_ACT];
   rths_cfg_view ix_iff[RTHS_MAX_ACT];
   rths_cfg_view ix_act_io[RTHS_MAX_ACT];
+  rths_cfg_view ix_act_cal[RTHS_MAX_ACT];
   rths_cfg_view ix_safety[RTHS_MAX_ACT];
   rths_cfg_view ix_safety_global;
   rths_cfg_view ix_emu_global;
   rths_cfg_view ix_emu_act[RTHS_MAX_ACT];
   rths_cfg_view ix_emu_spec[RTHS_MAX_ACT];
   rths_cfg_view ix_emu_sensor[RTHS_MAX_ACT];
+  rths_cfg_view ix_emu_daq[RTHS_MAX_ACT];
   rths_cfg_err err;
 } rths_cfg;
 

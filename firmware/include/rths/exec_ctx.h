@@ -67,6 +67,14 @@ typedef struct {
   double tau_target;             /* compensator delay the tick slews towards (live gains), s */
 } rths_exec_act;
 
+/* I/O calibration of one actuator (record act_cal; exec_io.c): readings SI = gain x lab +
+ * offset, commands lab = gain x SI + offset; channels disp, force, current / cmd, i_cmd. */
+typedef struct {
+  double in_gain[3], in_offset[3];   /* disp m, force N, current A per lab unit; SI offsets */
+  double out_gain[2], out_offset[2]; /* lab units per m / per A; lab offsets */
+  uint32_t zero_force;               /* measure the force offset at ARM (tare) */
+} rths_exec_cal;
+
 /* One prepared configuration. */
 typedef struct {
   uint32_t valid;
@@ -89,6 +97,9 @@ typedef struct {
   rths_exec_act act[RTHS_MAX_ACT];
   rths_safe_config safe_cfg;
   uint32_t stale_max;              /* sensor timeout, ticks */
+  uint32_t has_cal;                /* 1: act_cal records: readings / commands are in lab units */
+  rths_exec_cal cal[RTHS_MAX_ACT];
+  uint32_t zero_ticks;             /* ticks the zeroing step averages (0: no zeroing) */
   /* scratch of the step (RT thread only) */
   double u1[RTHS_MAX_DOF], v1[RTHS_MAX_DOF], Rnum[RTHS_MAX_DOF], R[RTHS_MAX_DOF],
       Rexp[RTHS_MAX_DOF], F[RTHS_MAX_DOF], d_act[RTHS_MAX_ACT], K_T[RTHS_MAX_DOF * RTHS_MAX_DOF];
@@ -132,6 +143,9 @@ typedef struct rths_exec {
   uint64_t worst_tick_ns, last_tick_ns, overruns;
   uint64_t overruns_seen;          /* overruns already passed to the safety filter */
   uint32_t stale_run;              /* consecutive stale periods */
+  uint32_t zero_left;              /* ticks of the zeroing step still to average (ARMED) */
+  double zero_sum[RTHS_MAX_ACT];   /* their sum of the calibrated force, N */
+  double force_zero[RTHS_MAX_ACT]; /* load-cell offset subtracted from the force, N */
   uint32_t fault;                  /* rths_safe_reason of the trip, 0 = none */
   uint64_t fault_tick;
   uint32_t last_error;             /* first step error of the run (rths_status) */

@@ -17,48 +17,56 @@
   RTHS_TELEM_IF_MAX_ACT_GT_0(X(ACT0_FORCE, "act0.force", "N", "actuator 0 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_0(X(ACT0_I_CMD, "act0.i_cmd", "A", "MR damper 0 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_0(X(ACT0_I_MEAS, "act0.i_meas", "A", "MR damper 0 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_0(X(ACT0_FORCE_ZERO, "act0.force_zero", "N", "actuator 0 load-cell offset measured by the zeroing step before ARM and subtracted from act0.force (0: none)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_1(X(ACT1_TARGET, "act1.target", "m", "actuator 1 desired displacement (uncompensated, minus the hybrid-damper stroke), specimen units")) \
   RTHS_TELEM_IF_MAX_ACT_GT_1(X(ACT1_CMD, "act1.cmd", "m", "actuator 1 command sent (compensated, safety-filtered)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_1(X(ACT1_DISP, "act1.disp", "m", "actuator 1 measured displacement")) \
   RTHS_TELEM_IF_MAX_ACT_GT_1(X(ACT1_FORCE, "act1.force", "N", "actuator 1 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_1(X(ACT1_I_CMD, "act1.i_cmd", "A", "MR damper 1 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_1(X(ACT1_I_MEAS, "act1.i_meas", "A", "MR damper 1 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_1(X(ACT1_FORCE_ZERO, "act1.force_zero", "N", "actuator 1 load-cell offset measured by the zeroing step before ARM and subtracted from act1.force (0: none)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_2(X(ACT2_TARGET, "act2.target", "m", "actuator 2 desired displacement (uncompensated, minus the hybrid-damper stroke), specimen units")) \
   RTHS_TELEM_IF_MAX_ACT_GT_2(X(ACT2_CMD, "act2.cmd", "m", "actuator 2 command sent (compensated, safety-filtered)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_2(X(ACT2_DISP, "act2.disp", "m", "actuator 2 measured displacement")) \
   RTHS_TELEM_IF_MAX_ACT_GT_2(X(ACT2_FORCE, "act2.force", "N", "actuator 2 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_2(X(ACT2_I_CMD, "act2.i_cmd", "A", "MR damper 2 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_2(X(ACT2_I_MEAS, "act2.i_meas", "A", "MR damper 2 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_2(X(ACT2_FORCE_ZERO, "act2.force_zero", "N", "actuator 2 load-cell offset measured by the zeroing step before ARM and subtracted from act2.force (0: none)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_3(X(ACT3_TARGET, "act3.target", "m", "actuator 3 desired displacement (uncompensated, minus the hybrid-damper stroke), specimen units")) \
   RTHS_TELEM_IF_MAX_ACT_GT_3(X(ACT3_CMD, "act3.cmd", "m", "actuator 3 command sent (compensated, safety-filtered)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_3(X(ACT3_DISP, "act3.disp", "m", "actuator 3 measured displacement")) \
   RTHS_TELEM_IF_MAX_ACT_GT_3(X(ACT3_FORCE, "act3.force", "N", "actuator 3 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_3(X(ACT3_I_CMD, "act3.i_cmd", "A", "MR damper 3 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_3(X(ACT3_I_MEAS, "act3.i_meas", "A", "MR damper 3 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_3(X(ACT3_FORCE_ZERO, "act3.force_zero", "N", "actuator 3 load-cell offset measured by the zeroing step before ARM and subtracted from act3.force (0: none)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_4(X(ACT4_TARGET, "act4.target", "m", "actuator 4 desired displacement (uncompensated, minus the hybrid-damper stroke), specimen units")) \
   RTHS_TELEM_IF_MAX_ACT_GT_4(X(ACT4_CMD, "act4.cmd", "m", "actuator 4 command sent (compensated, safety-filtered)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_4(X(ACT4_DISP, "act4.disp", "m", "actuator 4 measured displacement")) \
   RTHS_TELEM_IF_MAX_ACT_GT_4(X(ACT4_FORCE, "act4.force", "N", "actuator 4 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_4(X(ACT4_I_CMD, "act4.i_cmd", "A", "MR damper 4 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_4(X(ACT4_I_MEAS, "act4.i_meas", "A", "MR damper 4 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_4(X(ACT4_FORCE_ZERO, "act4.force_zero", "N", "actuator 4 load-cell offset measured by the zeroing step before ARM and subtracted from act4.force (0: none)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_5(X(ACT5_TARGET, "act5.target", "m", "actuator 5 desired displacement (uncompensated, minus the hybrid-damper stroke), specimen units")) \
   RTHS_TELEM_IF_MAX_ACT_GT_5(X(ACT5_CMD, "act5.cmd", "m", "actuator 5 command sent (compensated, safety-filtered)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_5(X(ACT5_DISP, "act5.disp", "m", "actuator 5 measured displacement")) \
   RTHS_TELEM_IF_MAX_ACT_GT_5(X(ACT5_FORCE, "act5.force", "N", "actuator 5 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_5(X(ACT5_I_CMD, "act5.i_cmd", "A", "MR damper 5 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_5(X(ACT5_I_MEAS, "act5.i_meas", "A", "MR damper 5 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_5(X(ACT5_FORCE_ZERO, "act5.force_zero", "N", "actuator 5 load-cell offset measured by the zeroing step before ARM and subtracted from act5.force (0: none)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_6(X(ACT6_TARGET, "act6.target", "m", "actuator 6 desired displacement (uncompensated, minus the hybrid-damper stroke), specimen units")) \
   RTHS_TELEM_IF_MAX_ACT_GT_6(X(ACT6_CMD, "act6.cmd", "m", "actuator 6 command sent (compensated, safety-filtered)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_6(X(ACT6_DISP, "act6.disp", "m", "actuator 6 measured displacement")) \
   RTHS_TELEM_IF_MAX_ACT_GT_6(X(ACT6_FORCE, "act6.force", "N", "actuator 6 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_6(X(ACT6_I_CMD, "act6.i_cmd", "A", "MR damper 6 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_6(X(ACT6_I_MEAS, "act6.i_meas", "A", "MR damper 6 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_6(X(ACT6_FORCE_ZERO, "act6.force_zero", "N", "actuator 6 load-cell offset measured by the zeroing step before ARM and subtracted from act6.force (0: none)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_7(X(ACT7_TARGET, "act7.target", "m", "actuator 7 desired displacement (uncompensated, minus the hybrid-damper stroke), specimen units")) \
   RTHS_TELEM_IF_MAX_ACT_GT_7(X(ACT7_CMD, "act7.cmd", "m", "actuator 7 command sent (compensated, safety-filtered)")) \
   RTHS_TELEM_IF_MAX_ACT_GT_7(X(ACT7_DISP, "act7.disp", "m", "actuator 7 measured displacement")) \
   RTHS_TELEM_IF_MAX_ACT_GT_7(X(ACT7_FORCE, "act7.force", "N", "actuator 7 measured force")) \
   RTHS_TELEM_IF_MAX_ACT_GT_7(X(ACT7_I_CMD, "act7.i_cmd", "A", "MR damper 7 current command")) \
   RTHS_TELEM_IF_MAX_ACT_GT_7(X(ACT7_I_MEAS, "act7.i_meas", "A", "MR damper 7 measured current")) \
+  RTHS_TELEM_IF_MAX_ACT_GT_7(X(ACT7_FORCE_ZERO, "act7.force_zero", "N", "actuator 7 load-cell offset measured by the zeroing step before ARM and subtracted from act7.force (0: none)")) \
   X(ATS_A0, "ats.a0", "1", "ATS coefficient a0 (actuator 0)") \
   X(ATS_A1, "ats.a1", "s", "ATS coefficient a1") \
   X(ATS_A2, "ats.a2", "s^2", "ATS coefficient a2") \
@@ -75,7 +83,7 @@
   X(AG, "ag", "m/s^2", "ground acceleration applied at the sample's time") \
   X(TICK_NS, "tick_ns", "ns", "execution time of the previous tick (0 when not measured)") \
 
-#define RTHS_TC_ACT_STRIDE 6 /* channels per actuator */
+#define RTHS_TC_ACT_STRIDE 7 /* channels per actuator */
 /* per-capacity guards of the rows above */
 #if RTHS_MAX_ACT > 0
 #define RTHS_TELEM_IF_MAX_ACT_GT_0(x) x

@@ -97,6 +97,10 @@ static const rths_cfg_errdef E_ACT_IO_SHORT = {RTHS_E_LINK_DECODE, "act_io", "AC
 static const rths_cfg_errdef E_ACT_IO_LONG = {RTHS_E_LINK_DECODE, "act_io", "ACT_IO record longer than its layout"};
 static const rths_cfg_errdef E_ACT_IO_DUP = {RTHS_E_LINK_DECODE, "act_io", "ACT_IO: two records for the same actuator"};
 static const rths_cfg_errdef E_ACT_IO_ACT = {RTHS_E_MODEL_EXP_DOF, "act_io", "ACT_IO: actuator index outside the RUN record's actuators"};
+static const rths_cfg_errdef E_ACT_CAL_SHORT = {RTHS_E_LINK_DECODE, "act_cal", "ACT_CAL record shorter than its layout"};
+static const rths_cfg_errdef E_ACT_CAL_LONG = {RTHS_E_LINK_DECODE, "act_cal", "ACT_CAL record longer than its layout"};
+static const rths_cfg_errdef E_ACT_CAL_DUP = {RTHS_E_LINK_DECODE, "act_cal", "ACT_CAL: two records for the same actuator"};
+static const rths_cfg_errdef E_ACT_CAL_ACT = {RTHS_E_MODEL_EXP_DOF, "act_cal", "ACT_CAL: actuator index outside the RUN record's actuators"};
 static const rths_cfg_errdef E_SAFETY_SHORT = {RTHS_E_LINK_DECODE, "safety", "SAFETY record shorter than its layout"};
 static const rths_cfg_errdef E_SAFETY_LONG = {RTHS_E_LINK_DECODE, "safety", "SAFETY record longer than its layout"};
 static const rths_cfg_errdef E_SAFETY_DUP = {RTHS_E_LINK_DECODE, "safety", "SAFETY: two records for the same actuator"};
@@ -120,6 +124,10 @@ static const rths_cfg_errdef E_EMU_SENSOR_SHORT = {RTHS_E_LINK_DECODE, "emu_sens
 static const rths_cfg_errdef E_EMU_SENSOR_LONG = {RTHS_E_LINK_DECODE, "emu_sensor", "EMU_SENSOR record longer than its layout"};
 static const rths_cfg_errdef E_EMU_SENSOR_DUP = {RTHS_E_LINK_DECODE, "emu_sensor", "EMU_SENSOR: two records for the same actuator"};
 static const rths_cfg_errdef E_EMU_SENSOR_ACT = {RTHS_E_MODEL_EXP_DOF, "emu_sensor", "EMU_SENSOR: actuator index outside the RUN record's actuators"};
+static const rths_cfg_errdef E_EMU_DAQ_SHORT = {RTHS_E_LINK_DECODE, "emu_daq", "EMU_DAQ record shorter than its layout"};
+static const rths_cfg_errdef E_EMU_DAQ_LONG = {RTHS_E_LINK_DECODE, "emu_daq", "EMU_DAQ record longer than its layout"};
+static const rths_cfg_errdef E_EMU_DAQ_DUP = {RTHS_E_LINK_DECODE, "emu_daq", "EMU_DAQ: two records for the same actuator"};
+static const rths_cfg_errdef E_EMU_DAQ_ACT = {RTHS_E_MODEL_EXP_DOF, "emu_daq", "EMU_DAQ: actuator index outside the RUN record's actuators"};
 static const rths_cfg_errdef E_EMU_FAULT_SHORT = {RTHS_E_LINK_DECODE, "emu_fault", "EMU_FAULT record shorter than its layout"};
 static const rths_cfg_errdef E_EMU_FAULT_LONG = {RTHS_E_LINK_DECODE, "emu_fault", "EMU_FAULT record longer than its layout"};
 static const rths_cfg_errdef E_EMU_FAULT_FULL = {RTHS_E_CAPACITY, "emu_fault", "EMU_FAULT: more records than RTHS_EMU_MAX_FAULTS"};
@@ -363,6 +371,35 @@ static const rths_cfg_errdef E_ACT_IO__DISP_SCALE_NF = {RTHS_E_NONFINITE, "actua
 static const rths_cfg_errdef E_ACT_IO__USE_FORCE_RG = {RTHS_E_RANGE, "actuator[].use_force", "actuator[].use_force: must be true or false (1 or 0)"};
 static const rths_cfg_errdef E_ACT_IO__USE_FORCE_NF = {RTHS_E_NONFINITE, "actuator[].use_force", "actuator[].use_force: not a finite number"};
 static const rths_cfg_errdef E_ACT_IO_CK0 = {RTHS_E_RANGE, "actuator[].disp_scale", "actuator[].disp_scale: disp_scale must be nonzero"};
+static const rths_cfg_errdef E_ACT_CAL__DISP_GAIN_RG = {RTHS_E_RANGE, "actuator[].calibration.disp.gain", "actuator[].calibration.disp.gain: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_ACT_CAL__DISP_GAIN_NF = {RTHS_E_NONFINITE, "actuator[].calibration.disp.gain", "actuator[].calibration.disp.gain: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__DISP_OFFSET_RG = {RTHS_E_RANGE, "actuator[].calibration.disp.offset", "actuator[].calibration.disp.offset: must be in [-10, 10] m"};
+static const rths_cfg_errdef E_ACT_CAL__DISP_OFFSET_NF = {RTHS_E_NONFINITE, "actuator[].calibration.disp.offset", "actuator[].calibration.disp.offset: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__FORCE_GAIN_RG = {RTHS_E_RANGE, "actuator[].calibration.force.gain", "actuator[].calibration.force.gain: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_ACT_CAL__FORCE_GAIN_NF = {RTHS_E_NONFINITE, "actuator[].calibration.force.gain", "actuator[].calibration.force.gain: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__FORCE_OFFSET_RG = {RTHS_E_RANGE, "actuator[].calibration.force.offset", "actuator[].calibration.force.offset: must be in [-1e+09, 1e+09] N"};
+static const rths_cfg_errdef E_ACT_CAL__FORCE_OFFSET_NF = {RTHS_E_NONFINITE, "actuator[].calibration.force.offset", "actuator[].calibration.force.offset: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__CURRENT_GAIN_RG = {RTHS_E_RANGE, "actuator[].calibration.current.gain", "actuator[].calibration.current.gain: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_ACT_CAL__CURRENT_GAIN_NF = {RTHS_E_NONFINITE, "actuator[].calibration.current.gain", "actuator[].calibration.current.gain: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__CURRENT_OFFSET_RG = {RTHS_E_RANGE, "actuator[].calibration.current.offset", "actuator[].calibration.current.offset: must be in [-1000, 1000] A"};
+static const rths_cfg_errdef E_ACT_CAL__CURRENT_OFFSET_NF = {RTHS_E_NONFINITE, "actuator[].calibration.current.offset", "actuator[].calibration.current.offset: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__CMD_GAIN_RG = {RTHS_E_RANGE, "actuator[].calibration.cmd.gain", "actuator[].calibration.cmd.gain: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_ACT_CAL__CMD_GAIN_NF = {RTHS_E_NONFINITE, "actuator[].calibration.cmd.gain", "actuator[].calibration.cmd.gain: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__CMD_OFFSET_RG = {RTHS_E_RANGE, "actuator[].calibration.cmd.offset", "actuator[].calibration.cmd.offset: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_ACT_CAL__CMD_OFFSET_NF = {RTHS_E_NONFINITE, "actuator[].calibration.cmd.offset", "actuator[].calibration.cmd.offset: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__I_CMD_GAIN_RG = {RTHS_E_RANGE, "actuator[].calibration.i_cmd.gain", "actuator[].calibration.i_cmd.gain: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_ACT_CAL__I_CMD_GAIN_NF = {RTHS_E_NONFINITE, "actuator[].calibration.i_cmd.gain", "actuator[].calibration.i_cmd.gain: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__I_CMD_OFFSET_RG = {RTHS_E_RANGE, "actuator[].calibration.i_cmd.offset", "actuator[].calibration.i_cmd.offset: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_ACT_CAL__I_CMD_OFFSET_NF = {RTHS_E_NONFINITE, "actuator[].calibration.i_cmd.offset", "actuator[].calibration.i_cmd.offset: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__ZERO_FORCE_RG = {RTHS_E_RANGE, "actuator[].calibration.zero_force", "actuator[].calibration.zero_force: must be true or false (1 or 0)"};
+static const rths_cfg_errdef E_ACT_CAL__ZERO_FORCE_NF = {RTHS_E_NONFINITE, "actuator[].calibration.zero_force", "actuator[].calibration.zero_force: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL__ZERO_TICKS_RG = {RTHS_E_RANGE, "actuator[].calibration.zero_ticks", "actuator[].calibration.zero_ticks: must be an integer in [1, 1e+06]"};
+static const rths_cfg_errdef E_ACT_CAL__ZERO_TICKS_NF = {RTHS_E_NONFINITE, "actuator[].calibration.zero_ticks", "actuator[].calibration.zero_ticks: not a finite number"};
+static const rths_cfg_errdef E_ACT_CAL_CK0 = {RTHS_E_RANGE, "actuator[].calibration.disp.gain", "actuator[].calibration.disp.gain: calibration gain must be nonzero"};
+static const rths_cfg_errdef E_ACT_CAL_CK1 = {RTHS_E_RANGE, "actuator[].calibration.force.gain", "actuator[].calibration.force.gain: calibration gain must be nonzero"};
+static const rths_cfg_errdef E_ACT_CAL_CK2 = {RTHS_E_RANGE, "actuator[].calibration.current.gain", "actuator[].calibration.current.gain: calibration gain must be nonzero"};
+static const rths_cfg_errdef E_ACT_CAL_CK3 = {RTHS_E_RANGE, "actuator[].calibration.cmd.gain", "actuator[].calibration.cmd.gain: calibration gain must be nonzero"};
+static const rths_cfg_errdef E_ACT_CAL_CK4 = {RTHS_E_RANGE, "actuator[].calibration.i_cmd.gain", "actuator[].calibration.i_cmd.gain: calibration gain must be nonzero"};
 static const rths_cfg_errdef E_SAFETY__X_MIN_RG = {RTHS_E_SAFE_PARAM, "actuator[].limits.stroke_min", "actuator[].limits.stroke_min: must be in [-10, 10] m"};
 static const rths_cfg_errdef E_SAFETY__X_MIN_NF = {RTHS_E_NONFINITE, "actuator[].limits.stroke_min", "actuator[].limits.stroke_min: not a finite number"};
 static const rths_cfg_errdef E_SAFETY__X_MAX_RG = {RTHS_E_SAFE_PARAM, "actuator[].limits.stroke_max", "actuator[].limits.stroke_max: must be in [-10, 10] m"};
@@ -555,6 +592,10 @@ static const rths_cfg_errdef E_EMU_SENSOR__CURRENT_FULL_SCALE_NF = {RTHS_E_NONFI
 static const rths_cfg_errdef E_EMU_SENSOR_CK0 = {RTHS_E_RANGE, "emulator.actuator[].sensors.disp_bits", "emulator.actuator[].sensors.disp_bits: ADC bits must be 0 or 8..24 with a full scale > 0"};
 static const rths_cfg_errdef E_EMU_SENSOR_CK1 = {RTHS_E_RANGE, "emulator.actuator[].sensors.force_bits", "emulator.actuator[].sensors.force_bits: ADC bits must be 0 or 8..24 with a full scale > 0"};
 static const rths_cfg_errdef E_EMU_SENSOR_CK2 = {RTHS_E_RANGE, "emulator.actuator[].sensors.current_bits", "emulator.actuator[].sensors.current_bits: ADC bits must be 0 or 8..24 with a full scale > 0"};
+static const rths_cfg_errdef E_EMU_DAQ__FORCE_OFFSET_RG = {RTHS_E_RANGE, "emulator.actuator[].sensors.force_offset", "emulator.actuator[].sensors.force_offset: must be in [-1e+09, 1e+09] N"};
+static const rths_cfg_errdef E_EMU_DAQ__FORCE_OFFSET_NF = {RTHS_E_NONFINITE, "emulator.actuator[].sensors.force_offset", "emulator.actuator[].sensors.force_offset: not a finite number"};
+static const rths_cfg_errdef E_EMU_DAQ__DISP_OFFSET_RG = {RTHS_E_RANGE, "emulator.actuator[].sensors.disp_offset", "emulator.actuator[].sensors.disp_offset: must be in [-10, 10] m"};
+static const rths_cfg_errdef E_EMU_DAQ__DISP_OFFSET_NF = {RTHS_E_NONFINITE, "emulator.actuator[].sensors.disp_offset", "emulator.actuator[].sensors.disp_offset: not a finite number"};
 static const rths_cfg_errdef E_EMU_FAULT__KIND_RG = {RTHS_E_RANGE, "emulator.fault[].kind", "emulator.fault[].kind: must be one of dropout, dropout_zero, nan, stuck, spike, io_error, interlock"};
 static const rths_cfg_errdef E_EMU_FAULT__KIND_NF = {RTHS_E_NONFINITE, "emulator.fault[].kind", "emulator.fault[].kind: not a finite number"};
 static const rths_cfg_errdef E_EMU_FAULT__TICK_RG = {RTHS_E_RANGE, "emulator.fault[].at", "emulator.fault[].at: must be an integer in [0, 9.0072e+15]"};
@@ -1649,6 +1690,100 @@ static rths_status dec_act_io(const rths_cfg *c, rths_cfg_err *err, const uint8_
   return RTHS_OK;
 }
 
+/* 0x0070 ACT_CAL */
+static rths_status dec_act_cal(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_act_cal *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_ACT_CAL_SHORT, idx);
+  const uint32_t act = (uint32_t)idx;
+  (void)act;
+  k = 1; /* the actuator index, checked when indexed */
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__DISP_GAIN_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_ACT_CAL__DISP_GAIN_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_ACT_CAL__DISP_GAIN_RG, idx);
+  r->disp_gain = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__DISP_OFFSET_NF, idx);
+  if (v < -10.0) return fail(err, &E_ACT_CAL__DISP_OFFSET_RG, idx);
+  if (v > 10.0) return fail(err, &E_ACT_CAL__DISP_OFFSET_RG, idx);
+  r->disp_offset = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__FORCE_GAIN_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_ACT_CAL__FORCE_GAIN_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_ACT_CAL__FORCE_GAIN_RG, idx);
+  r->force_gain = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__FORCE_OFFSET_NF, idx);
+  if (v < -1000000000.0) return fail(err, &E_ACT_CAL__FORCE_OFFSET_RG, idx);
+  if (v > 1000000000.0) return fail(err, &E_ACT_CAL__FORCE_OFFSET_RG, idx);
+  r->force_offset = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__CURRENT_GAIN_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_ACT_CAL__CURRENT_GAIN_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_ACT_CAL__CURRENT_GAIN_RG, idx);
+  r->current_gain = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__CURRENT_OFFSET_NF, idx);
+  if (v < -1000.0) return fail(err, &E_ACT_CAL__CURRENT_OFFSET_RG, idx);
+  if (v > 1000.0) return fail(err, &E_ACT_CAL__CURRENT_OFFSET_RG, idx);
+  r->current_offset = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__CMD_GAIN_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_ACT_CAL__CMD_GAIN_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_ACT_CAL__CMD_GAIN_RG, idx);
+  r->cmd_gain = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__CMD_OFFSET_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_ACT_CAL__CMD_OFFSET_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_ACT_CAL__CMD_OFFSET_RG, idx);
+  r->cmd_offset = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__I_CMD_GAIN_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_ACT_CAL__I_CMD_GAIN_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_ACT_CAL__I_CMD_GAIN_RG, idx);
+  r->i_cmd_gain = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__I_CMD_OFFSET_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_ACT_CAL__I_CMD_OFFSET_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_ACT_CAL__I_CMD_OFFSET_RG, idx);
+  r->i_cmd_offset = (double)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__ZERO_FORCE_NF, idx);
+  if (v != 0.0 && v != 1.0) return fail(err, &E_ACT_CAL__ZERO_FORCE_RG, idx);
+  r->zero_force = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_ACT_CAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_ACT_CAL__ZERO_TICKS_NF, idx);
+  if (v != floor(v)) return fail(err, &E_ACT_CAL__ZERO_TICKS_RG, idx);
+  if (v < 1.0) return fail(err, &E_ACT_CAL__ZERO_TICKS_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_ACT_CAL__ZERO_TICKS_RG, idx);
+  r->zero_ticks = (uint32_t)v;
+  if (k != nd) return fail(err, &E_ACT_CAL_LONG, idx);
+  if (!((double)r->disp_gain != 0.0)) return fail(err, &E_ACT_CAL_CK0, idx);
+  if (!((double)r->force_gain != 0.0)) return fail(err, &E_ACT_CAL_CK1, idx);
+  if (!((double)r->current_gain != 0.0)) return fail(err, &E_ACT_CAL_CK2, idx);
+  if (!((double)r->cmd_gain != 0.0)) return fail(err, &E_ACT_CAL_CK3, idx);
+  if (!((double)r->i_cmd_gain != 0.0)) return fail(err, &E_ACT_CAL_CK4, idx);
+  return RTHS_OK;
+}
+
 /* 0x0040 SAFETY */
 static rths_status dec_safety(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
                               uint32_t plen, rths_cfg_safety *r, int32_t idx) {
@@ -2438,6 +2573,35 @@ static rths_status dec_emu_sensor(const rths_cfg *c, rths_cfg_err *err, const ui
   return RTHS_OK;
 }
 
+/* 0x8020 EMU_DAQ */
+static rths_status dec_emu_daq(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_emu_daq *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_EMU_DAQ_SHORT, idx);
+  const uint32_t act = (uint32_t)idx;
+  (void)act;
+  k = 1; /* the actuator index, checked when indexed */
+  if (k + 1u > nd) return fail(err, &E_EMU_DAQ_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_EMU_DAQ__FORCE_OFFSET_NF, idx);
+  if (v < -1000000000.0) return fail(err, &E_EMU_DAQ__FORCE_OFFSET_RG, idx);
+  if (v > 1000000000.0) return fail(err, &E_EMU_DAQ__FORCE_OFFSET_RG, idx);
+  r->force_offset = (double)v;
+  if (k + 1u > nd) return fail(err, &E_EMU_DAQ_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_EMU_DAQ__DISP_OFFSET_NF, idx);
+  if (v < -10.0) return fail(err, &E_EMU_DAQ__DISP_OFFSET_RG, idx);
+  if (v > 10.0) return fail(err, &E_EMU_DAQ__DISP_OFFSET_RG, idx);
+  r->disp_offset = (double)v;
+  if (k != nd) return fail(err, &E_EMU_DAQ_LONG, idx);
+  return RTHS_OK;
+}
+
 /* 0x8005 EMU_FAULT */
 static rths_status dec_emu_fault(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
                               uint32_t plen, rths_cfg_emu_fault *r, int32_t idx) {
@@ -2592,6 +2756,16 @@ void rths_cfg_act_io_default(rths_cfg_act_io *r) {
   r->use_force = (uint32_t)1u;
 }
 
+void rths_cfg_act_cal_default(rths_cfg_act_cal *r) {
+  memset(r, 0, sizeof *r);
+  r->disp_gain = (double)1.0;
+  r->force_gain = (double)1.0;
+  r->current_gain = (double)1.0;
+  r->cmd_gain = (double)1.0;
+  r->i_cmd_gain = (double)1.0;
+  r->zero_ticks = (uint32_t)256.0;
+}
+
 void rths_cfg_safety_default(rths_cfg_safety *r) {
   memset(r, 0, sizeof *r);
   r->x_min = (double)-0.5;
@@ -2629,6 +2803,10 @@ void rths_cfg_emu_sensor_default(rths_cfg_emu_sensor *r) {
   memset(r, 0, sizeof *r);
   r->disp_noise = (double)1.6e-05;
   r->force_noise = (double)2.18;
+}
+
+void rths_cfg_emu_daq_default(rths_cfg_emu_daq *r) {
+  memset(r, 0, sizeof *r);
 }
 
 void rths_cfg_emu_fault_default(rths_cfg_emu_fault *r) {
@@ -2784,6 +2962,17 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
           c->ix_act_io[k].plen = plen;
         }
         break;
+      case RTHS_TAG_ACT_CAL:
+        {
+          if (plen < 8u) return fail(err, &E_ACT_CAL_SHORT, -1);
+          const double a = rd(p, 0);
+          if (!(a >= 0.0 && a < (double)RTHS_MAX_ACT) || a != floor(a)) return fail(err, &E_ACT_INDEX, -1);
+          const uint32_t k = (uint32_t)a;
+          if (c->ix_act_cal[k].p) return fail(err, &E_ACT_CAL_DUP, (int32_t)k);
+          c->ix_act_cal[k].p = p;
+          c->ix_act_cal[k].plen = plen;
+        }
+        break;
       case RTHS_TAG_SAFETY:
         {
           if (plen < 8u) return fail(err, &E_SAFETY_SHORT, -1);
@@ -2836,6 +3025,17 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
           if (c->ix_emu_sensor[k].p) return fail(err, &E_EMU_SENSOR_DUP, (int32_t)k);
           c->ix_emu_sensor[k].p = p;
           c->ix_emu_sensor[k].plen = plen;
+        }
+        break;
+      case RTHS_TAG_EMU_DAQ:
+        {
+          if (plen < 8u) return fail(err, &E_EMU_DAQ_SHORT, -1);
+          const double a = rd(p, 0);
+          if (!(a >= 0.0 && a < (double)RTHS_MAX_ACT) || a != floor(a)) return fail(err, &E_ACT_INDEX, -1);
+          const uint32_t k = (uint32_t)a;
+          if (c->ix_emu_daq[k].p) return fail(err, &E_EMU_DAQ_DUP, (int32_t)k);
+          c->ix_emu_daq[k].p = p;
+          c->ix_emu_daq[k].plen = plen;
         }
         break;
       case RTHS_TAG_EMU_FAULT:
@@ -3015,6 +3215,17 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
     for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) {
+      if (!c->ix_act_cal[k].p) {
+        continue;
+      }
+      if (!c->have_run || k >= c->run.n_act) return fail(err, &E_ACT_CAL_ACT, (int32_t)k);
+      st = dec_act_cal(c, err, c->ix_act_cal[k].p, c->ix_act_cal[k].plen, &c->act_cal[k], (int32_t)k);
+      if (st != RTHS_OK) return st;
+      c->have_act_cal[k] = 1u;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) {
       if (!c->ix_safety[k].p) {
         if (c->have_run && k < c->run.n_act) return fail(err, &E_SAFETY_MISSING, (int32_t)k);
         continue;
@@ -3070,6 +3281,17 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
       st = dec_emu_sensor(c, err, c->ix_emu_sensor[k].p, c->ix_emu_sensor[k].plen, &c->emu_sensor[k], (int32_t)k);
       if (st != RTHS_OK) return st;
       c->have_emu_sensor[k] = 1u;
+    }
+  }
+  if (scopes & RTHS_CFG_EMULATOR) {
+    for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) {
+      if (!c->ix_emu_daq[k].p) {
+        continue;
+      }
+      if (!c->have_run || k >= c->run.n_act) return fail(err, &E_EMU_DAQ_ACT, (int32_t)k);
+      st = dec_emu_daq(c, err, c->ix_emu_daq[k].p, c->ix_emu_daq[k].plen, &c->emu_daq[k], (int32_t)k);
+      if (st != RTHS_OK) return st;
+      c->have_emu_daq[k] = 1u;
     }
   }
   if (scopes & RTHS_CFG_EMULATOR) {

@@ -155,6 +155,7 @@ rths_status rths_exec_apply_command(rths_exec *x, rths_cmd c, const rths_hal_in 
       for (uint32_t k = 0; k < s->n_act; ++k)
         if (!isfinite(in->disp[k])) return RTHS_E_NONFINITE; /* cannot ramp from an unknown position */
       reset_run(x, s, in);
+      rths_exec_zero_start(x, s); /* exec_io.c: the zeroing step first, if configured */
       memcpy(x->hold_target, s->init_cmd, sizeof x->hold_target);
       x->ramp_done = 0;
       x->state = RTHS_RUN_ARMED;

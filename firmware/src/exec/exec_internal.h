@@ -4,10 +4,12 @@
  *                 standby slot (comm thread)
  *   exec_cmd.c    command mailbox, live gains, the run-state machine (applied by the tick)
  *   exec_tick.c   the tick: integration step, command path, safety filter
- *   exec_telem.c  the telemetry sample and the status snapshot */
+ *   exec_telem.c  the telemetry sample and the status snapshot
+ *   exec_io.c     I/O calibration (act_cal) and the force zeroing step before ARM */
 #ifndef RTHS_EXEC_INTERNAL_H
 #define RTHS_EXEC_INTERNAL_H
 
+#include "rths/cfg_gen.h"
 #include "rths/exec.h"
 
 /* exec_cmd.c (tick side) */
@@ -21,5 +23,14 @@ void rths_exec_publish_status(rths_exec *x);
 /* one telemetry sample of this tick; t_run = run time of the sample, s */
 void rths_exec_push_sample(rths_exec *x, const rths_exec_slot *s, const rths_hal_in *in,
                            const rths_hal_out *out, double t_run);
+
+/* exec_io.c */
+void rths_exec_stage_cal(rths_exec_slot *s, const rths_cfg *c);           /* staging */
+/* the tick's readings in SI: lab itself without act_cal, else *si filled */
+const rths_hal_in *rths_exec_cal_in(const rths_exec *x, const rths_hal_in *lab, rths_hal_in *si);
+void rths_exec_cal_out(const rths_exec_slot *s, rths_hal_out *out);      /* SI -> lab units */
+void rths_exec_zero_start(rths_exec *x, const rths_exec_slot *s);          /* at ARM */
+/* ARMED: 1 while the zeroing step averages (the actuators held), 0 once it is done */
+int rths_exec_zero_step(rths_exec *x, const rths_exec_slot *s, const rths_hal_in *in);
 
 #endif /* RTHS_EXEC_INTERNAL_H */

@@ -405,6 +405,7 @@ rths_status rths_exec_stage_blob(rths_exec *x, const uint8_t *blob, uint32_t len
   }
   st = configure_safety(x, s, c);
   if (st != RTHS_OK) return st;
+  rths_exec_stage_cal(s, c); /* exec_io.c: validated by the decoder (gains nonzero) */
 
   s->crc = rths_crc32(blob + RTHS_BLOB_HEADER, len - RTHS_BLOB_HEADER);
   s->valid = 1;

@@ -75,6 +75,7 @@ void rths_exec_push_sample(rths_exec *x, const rths_exec_slot *s, const rths_hal
     c[3] = in->force[k];
     c[4] = out->cmd_current[k];
     c[5] = in->current[k];
+    c[6] = x->force_zero[k]; /* act{k}.force_zero (exec_io.c) */
   }
   if (s->valid && s->n_act > 0 && s->act[0].comp_kind == 5) {
     const rths_ctl_ats *A = &s->act[0].ats;

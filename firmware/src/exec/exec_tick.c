@@ -178,7 +178,12 @@ static double command_path(rths_exec_slot *s, uint32_t k, const rths_hal_in *in,
   return u * a->disp_scale;
 }
 
-void rths_exec_tick(rths_exec *x, const rths_hal_in *in, rths_hal_out *out) {
+void rths_exec_tick(rths_exec *x, const rths_hal_in *in_lab, rths_hal_out *out) {
+  /* 0. the readings in SI (act_cal: calibration, force zeroing; exec_io.c) */
+  rths_hal_in in_si;
+  const rths_hal_in *in =
+      x->slot[atomic_load_explicit(&x->active, memory_order_relaxed)].has_cal
+          ? rths_exec_cal_in(x, in_lab, &in_si) : in_lab;
   /* 1. mailbox */
   const uint32_t seq = atomic_load_explicit(&x->cmd_seq, memory_order_acquire);
   if (seq != atomic_load_explicit(&x->done_seq, memory_order_relaxed)) {
@@ -222,8 +227,10 @@ void rths_exec_tick(rths_exec *x, const rths_hal_in *in, rths_hal_out *out) {
       break;
     case RTHS_RUN_ARMED:
     case RTHS_RUN_DONE:
-      /* ramp to the initial command (ARM) or hold the last one (STOP, end of run) */
-      rths_exec_ramp_towards(x, s, x->hold_target);
+      /* ramp to the initial command (ARM) or hold the last one (STOP, end of run); at
+       * ARM the zeroing step first holds the actuators where they are (exec_io.c) */
+      if (x->state != RTHS_RUN_ARMED || !rths_exec_zero_step(x, s, in))
+        rths_exec_ramp_towards(x, s, x->hold_target);
       for (uint32_t k = 0; k < s->n_act; ++k) {
         u_req[k] = x->cmd_out[k];
         i_req[k] = s->act[k].has_mr ? rths_ctl_mr_safe(&s->act[k].mr) : 0.0;
@@ -303,4 +310,5 @@ void rths_exec_tick(rths_exec *x, const rths_hal_in *in, rths_hal_out *out) {
   x->tick++;
   rths_exec_publish_status(x);
   out->state = (uint32_t)x->state; /* the run state after this period, for the I/O (rths/hal.h) */
+  if (s->has_cal) rths_exec_cal_out(s, out); /* the commands in lab units (act_cal; exec_io.c) */
 }

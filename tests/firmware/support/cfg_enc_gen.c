@@ -234,6 +234,24 @@ void cfge_act_io(blob_builder *b, uint32_t act, const rths_cfg_act_io *r) {
   bb_add_f64(b, RTHS_TAG_ACT_IO, g_buf, k);
 }
 
+void cfge_act_cal(blob_builder *b, uint32_t act, const rths_cfg_act_cal *r) {
+  uint32_t k = 0;
+  g_buf[k++] = (double)act;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->disp_gain;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->disp_offset;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->force_gain;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->force_offset;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->current_gain;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->current_offset;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->cmd_gain;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->cmd_offset;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->i_cmd_gain;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->i_cmd_offset;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->zero_force;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->zero_ticks;
+  bb_add_f64(b, RTHS_TAG_ACT_CAL, g_buf, k);
+}
+
 void cfge_safety(blob_builder *b, uint32_t act, const rths_cfg_safety *r) {
   uint32_t k = 0;
   g_buf[k++] = (double)act;
@@ -382,6 +400,14 @@ void cfge_emu_sensor(blob_builder *b, uint32_t act, const rths_cfg_emu_sensor *r
   if (k < CFGE_MAX) g_buf[k++] = (double)r->force_full_scale;
   if (k < CFGE_MAX) g_buf[k++] = (double)r->current_full_scale;
   bb_add_f64(b, RTHS_TAG_EMU_SENSOR, g_buf, k);
+}
+
+void cfge_emu_daq(blob_builder *b, uint32_t act, const rths_cfg_emu_daq *r) {
+  uint32_t k = 0;
+  g_buf[k++] = (double)act;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->force_offset;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->disp_offset;
+  bb_add_f64(b, RTHS_TAG_EMU_DAQ, g_buf, k);
 }
 
 void cfge_emu_fault(blob_builder *b, const rths_cfg_emu_fault *r) {

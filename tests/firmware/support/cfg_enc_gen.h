@@ -24,12 +24,14 @@ void cfge_shaping(blob_builder *b, const rths_cfg_shaping *r);
 void cfge_mr(blob_builder *b, uint32_t act, const rths_cfg_mr *r);
 void cfge_iff(blob_builder *b, uint32_t act, const rths_cfg_iff *r);
 void cfge_act_io(blob_builder *b, uint32_t act, const rths_cfg_act_io *r);
+void cfge_act_cal(blob_builder *b, uint32_t act, const rths_cfg_act_cal *r);
 void cfge_safety(blob_builder *b, uint32_t act, const rths_cfg_safety *r);
 void cfge_safety_global(blob_builder *b, const rths_cfg_safety_global *r);
 void cfge_emu_global(blob_builder *b, const rths_cfg_emu_global *r);
 void cfge_emu_act(blob_builder *b, uint32_t act, const rths_cfg_emu_act *r);
 void cfge_emu_spec(blob_builder *b, uint32_t act, const rths_cfg_emu_spec *r);
 void cfge_emu_sensor(blob_builder *b, uint32_t act, const rths_cfg_emu_sensor *r);
+void cfge_emu_daq(blob_builder *b, uint32_t act, const rths_cfg_emu_daq *r);
 void cfge_emu_fault(blob_builder *b, const rths_cfg_emu_fault *r);
 
 #endif
