@@ -56,6 +56,11 @@ void rths_sil_io(const rths_sil *s, rths_sil_io_counts *c);
 double rths_sil_rate(const rths_sil *s);
 uint32_t rths_sil_channels(void);
 
+/* Channel k of the telemetry table (rths/telemetry.h): name, unit and description,
+ * constant strings (any pointer may be NULL).  Returns 0, or -1 when k is past the last
+ * defined channel (channels defined <= rths_sil_channels(), the sample width). */
+int rths_sil_channel_info(uint32_t k, const char **name, const char **unit, const char **desc);
+
 void rths_sil_destroy(rths_sil *s);
 
 /* Stage `blob` through the firmware's configuration code and the emulator's, without

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import channels
+from . import _paths, channels
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = _paths.root()  # the repository, or the bundle of an installed wheel
 TRUTH = ["truth.act0.disp", "truth.act0.force", "truth.act0.vel",
          "truth.act1.disp", "truth.act1.force", "truth.act1.vel"]
 STATES = ["IDLE", "CONFIGURED", "ARMED", "RUNNING", "DONE", "HOLD", "ABORTED"]
@@ -35,11 +35,23 @@ class SilError(RuntimeError):
 _lib = None
 
 
+def library_path() -> str:
+    """RTHS_SIL_LIB, else the build of this source tree, else an installed librthssil."""
+    env = os.environ.get("RTHS_SIL_LIB")
+    if env:
+        return env
+    built = REPO / "build" / "lib" / "librthssil.so"
+    if built.exists():
+        return str(built)
+    import ctypes.util
+    return ctypes.util.find_library("rthssil") or str(built)
+
+
 def library():
     global _lib
     if _lib is None:
-        path = os.environ.get("RTHS_SIL_LIB", str(REPO / "build" / "lib" / "librthssil.so"))
-        if not Path(path).exists():
+        path = library_path()
+        if "/" in path and not Path(path).exists():
             raise SilError(f"SIL runner library not built: {path} (run 'make build')")
         lib = C.CDLL(path)
         lib.rths_sil_create.restype = C.c_void_p
@@ -57,8 +69,8 @@ def library():
         lib.rths_sil_io.restype = None
         lib.rths_sil_check.restype = C.c_int
         lib.rths_sil_check.argtypes = [C.c_char_p, C.c_uint32, C.c_char_p, C.c_uint32]
-        if lib.rths_sil_channels() != channels.N_CHANNELS:
-            raise SilError("SIL library and host disagree on the channel count")
+        lib.rths_sil_channel_info.restype = C.c_int
+        lib.rths_sil_channel_info.argtypes = [C.c_uint32] + [C.POINTER(C.c_char_p)] * 3
         _lib = lib
     return _lib
 
@@ -94,7 +106,7 @@ def run_blob(blob: bytes, max_seconds: float | None = None, tail_ticks: int = 0,
         # buffer early: the runner never writes past max_samples)
         secs = max_seconds if max_seconds is not None else (duration_hint or 600.0) + 10.0
         max_samples = int(secs * rate) + tail_ticks + 16
-        nch = channels.N_CHANNELS
+        nch = int(lib.rths_sil_channels())
         chan = np.empty((max_samples, nch))
         truth = np.empty((max_samples, len(TRUTH)))
         state = C.c_int(0)
