@@ -50,8 +50,9 @@ def _act(a: Section) -> tuple[dict, dict, dict]:
     sp.finish()
     se = a.sub("sensors", {})
     sens = se.fields("emu_sensor")
+    daq = se.fields("emu_daq") if se.has("force_offset") or se.has("disp_offset") else None
     se.finish()
-    return r, s, sens
+    return r, s, sens, daq
 
 
 def _coupled_act(ca: Section | None, desc, k: int, a: Section) -> dict:
@@ -85,7 +86,7 @@ def emulator_records(desc, cfg: dict) -> None:
                             f"{len(desc.actuators)} [[actuator]] entries")
     cp = e.sub("coupled", None)
     for k, a in enumerate(acts):
-        r, s, sens = _act(a)
+        r, s, sens, daq = _act(a)
         ca = a.sub("coupled", None)
         if ca is not None or cp is not None:
             cfg.setdefault("emu_coupled_act", {})[k] = _coupled_act(ca, desc, k, a)
@@ -93,6 +94,8 @@ def emulator_records(desc, cfg: dict) -> None:
         cfg.setdefault("emu_act", {})[k] = r
         cfg.setdefault("emu_spec", {})[k] = s
         cfg.setdefault("emu_sensor", {})[k] = sens
+        if daq is not None:
+            cfg.setdefault("emu_daq", {})[k] = daq
     if cp is not None:
         cfg["emu_coupled"] = cp.fields("emu_coupled")
         cp.finish()

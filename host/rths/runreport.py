@@ -32,7 +32,7 @@ from .plots import _figure, _save
 
 RUNNING, ARMED = 3, 2
 FAULT_NAMES = ["none", "nonfinite", "stroke_cmd", "stroke_meas", "vel_cmd", "vel_meas", "acc_cmd", "force",
-               "jump", "stuck", "overrun", "external", "sensor_lost"]
+               "jump", "stuck", "overrun", "external", "sensor_lost", "energy", "interlock"]
 
 
 class ReportError(RuntimeError):

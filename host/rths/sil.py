@@ -19,6 +19,13 @@ TRUTH = ["truth.act0.disp", "truth.act0.force", "truth.act0.vel",
 STATES = ["IDLE", "CONFIGURED", "ARMED", "RUNNING", "DONE", "HOLD", "ABORTED"]
 
 
+class IoCounts(C.Structure):
+    """rths_sil_io_counts (hil/include/rths_sil.h): the real-time loop's I/O counters,
+    the ones rths-target reports in its status (hal_errors, stale_reads)."""
+    _fields_ = [("ticks", C.c_uint64), ("hal_errors", C.c_uint64), ("read_errors", C.c_uint64),
+                ("write_errors", C.c_uint64), ("stale", C.c_uint64)]
+
+
 class SilError(RuntimeError):
     def __init__(self, msg, code=0):
         super().__init__(msg)
@@ -60,6 +67,8 @@ def library():
         lib.rths_sil_channels.restype = C.c_uint32
         lib.rths_sil_channel_subset.restype = C.c_uint32
         lib.rths_sil_channel_subset.argtypes = [C.c_void_p, C.POINTER(C.c_uint16), C.c_uint32]
+        lib.rths_sil_io.argtypes = [C.c_void_p, C.POINTER(IoCounts)]
+        lib.rths_sil_io.restype = None
         lib.rths_sil_check.restype = C.c_int
         lib.rths_sil_check.argtypes = [C.c_char_p, C.c_uint32, C.c_char_p, C.c_uint32]
         lib.rths_sil_channel_info.restype = C.c_int
@@ -85,8 +94,9 @@ def run_blob(blob: bytes, max_seconds: float | None = None, tail_ticks: int = 0,
              duration_hint: float | None = None):
     """Run a configuration blob; returns dict of arrays (the telemetry channels the
     configuration uses, as rths-target sends them: rths/telem_select.h; and the emulator
-    truth channels), 'final_state', 'rate_hz' and 'channel_index' (positions in the whole
-    table)."""
+    truth channels), 'final_state', 'rate_hz', 'channel_index' (positions in the whole
+    table) and 'io' (the loop's I/O counters: ticks, hal_errors, read_errors, write_errors,
+    stale)."""
     lib = library()
     err = C.c_char_p()
     code = C.c_int(0)
@@ -112,6 +122,8 @@ def run_blob(blob: bytes, max_seconds: float | None = None, tail_ticks: int = 0,
                              tail_ticks, C.byref(state), C.byref(err))
         if n < 0:
             raise SilError(f"SIL run failed: {err.value.decode() if err.value else '?'}")
+        io = IoCounts()
+        lib.rths_sil_io(h, C.byref(io))
     finally:
         lib.rths_sil_destroy(h)
     names = channels.names()
@@ -122,6 +134,7 @@ def run_blob(blob: bytes, max_seconds: float | None = None, tail_ticks: int = 0,
     out["final_state"] = STATES[state.value] if 0 <= state.value < len(STATES) else str(state.value)
     out["rate_hz"] = rate
     out["channel_index"] = index
+    out["io"] = {k: int(getattr(io, k)) for k, _ in IoCounts._fields_}
     return out
 
 

@@ -318,7 +318,7 @@ def _actuator(sec: Section, n: int):
          "_raw": sec.raw}
     c = sec.sub("compensator", {"kind": "none"})
     a["compensator"] = dict(c.d)
-    for part in ("ats", "mr", "iff", "limits", "lti", "setup"):
+    for part in ("ats", "mr", "iff", "limits", "lti", "setup", "calibration"):
         s = sec.sub(part, None)
         a[part] = s.d if s is not None else None
     a["plant"] = _plant(sec)

@@ -115,13 +115,15 @@ typedef enum {
   RTHS_CFG_EMU_SPEC_MR = 3, /* mr: Spencer modified Bouc-Wen MR damper */
   RTHS_CFG_EMU_SPEC_CUREE = 4, /* curee: CUREE wood shear wall */
 } rths_cfg_enum_emu_spec;
-/* injected sensor fault */
+/* injected sensor or laboratory I/O fault */
 typedef enum {
   RTHS_CFG_EMU_FAULT_DROPOUT = 1, /* dropout: no new sample, held reading, flagged stale */
   RTHS_CFG_EMU_FAULT_DROPOUT_ZERO = 2, /* dropout_zero: no new sample, reading 0, flagged stale */
   RTHS_CFG_EMU_FAULT_NAN = 3, /* nan: reading NaN */
   RTHS_CFG_EMU_FAULT_STUCK = 4, /* stuck: reading frozen, not flagged */
   RTHS_CFG_EMU_FAULT_SPIKE = 5, /* spike: reading + value for one sample */
+  RTHS_CFG_EMU_FAULT_IO_ERROR = 6, /* io_error: I/O fault: the read of these readings fails (a hal error; rths_lab.h) */
+  RTHS_CFG_EMU_FAULT_INTERLOCK = 7, /* interlock: I/O fault: the hardware E-stop / interlock input is tripped */
 } rths_cfg_enum_emu_fault;
 /* sensor channel */
 typedef enum {
@@ -150,6 +152,7 @@ enum {
   RTHS_TAG_MR = 0x0033, /* MR damper controller of one actuator */
   RTHS_TAG_IFF = 0x0034, /* hybrid viscous damper: integral force feedback of the actuator stroke (seed 003) */
   RTHS_TAG_ACT_IO = 0x0035, /* specimen <-> model scaling of one actuator */
+  RTHS_TAG_ACT_CAL = 0x0070, /* I/O calibration of one actuator's channels (readings: SI = gain x lab value + offset; commands: lab value = gain x SI + offset) and the force zeroing step before ARM */
   RTHS_TAG_SAFETY = 0x0040, /* limits of one actuator (0 disables an optional check) */
   RTHS_TAG_SAFETY_GLOBAL = 0x0041, /* limits of the whole run */
   RTHS_TAG_LTI = 0x0060, /* LTI controller cascade of one actuator (compensator kind lti, docs/control.md 11): the cascade; its stages are lti_stage records */
@@ -161,7 +164,8 @@ enum {
   RTHS_TAG_EMU_ACT = 0x8002, /* emulated actuator */
   RTHS_TAG_EMU_SPEC = 0x8003, /* emulated specimen of one actuator */
   RTHS_TAG_EMU_SENSOR = 0x8004, /* emulated sensors of one actuator: reading = adc(true + noise) */
-  RTHS_TAG_EMU_FAULT = 0x8005, /* a scheduled sensor fault */
+  RTHS_TAG_EMU_DAQ = 0x8020, /* the emulated lab's data acquisition of one actuator: its sensors' true offsets (the lab delivers readings through the actuator's [actuator.calibration], inverted) */
+  RTHS_TAG_EMU_FAULT = 0x8005, /* a scheduled sensor or laboratory I/O fault */
   RTHS_TAG_EMU_COUPLED = 0x8010, /* coupled multi-actuator plant: the emulated actuators drive one frame node through stiff links to a rigid coupler (rths_emu/coupled.h, docs/hil.md) */
   RTHS_TAG_EMU_COUPLED_ACT = 0x8011, /* geometry of one emulated actuator of the coupled plant */
   RTHS_TAG_EMU_FIRST = 0x8000
@@ -388,6 +392,22 @@ typedef struct {
   uint32_t use_force; /* false: the measured force is logged but does not enter the model */
 } rths_cfg_act_io;
 void rths_cfg_act_io_default(rths_cfg_act_io *r);
+/* 0x0070 ACT_CAL: I/O calibration of one actuator's channels (readings: SI = gain x lab value + offset; commands: lab value = gain x SI + offset) and the force zeroing step before ARM (actuator) */
+typedef struct {
+  double disp_gain; /* m per lab unit of the displacement reading (nonzero) */
+  double disp_offset; /* displacement at lab value 0, m */
+  double force_gain; /* N per lab unit of the load-cell reading (nonzero) */
+  double force_offset; /* force at lab value 0 (before zeroing), N */
+  double current_gain; /* A per lab unit of the MR current reading (nonzero) */
+  double current_offset; /* current at lab value 0, A */
+  double cmd_gain; /* lab units per m of the displacement command (nonzero) */
+  double cmd_offset; /* lab value of the command 0 m */
+  double i_cmd_gain; /* lab units per A of the MR current command (nonzero) */
+  double i_cmd_offset; /* lab value of the current command 0 A */
+  uint32_t zero_force; /* ARM first measures the force offset with the actuator held (load-cell tare), subtracts it from then on and logs it (channel act{k}.force_zero) */
+  uint32_t zero_ticks; /* ticks averaged by the zeroing step */
+} rths_cfg_act_cal;
+void rths_cfg_act_cal_default(rths_cfg_act_cal *r);
 /* 0x0040 SAFETY: limits of one actuator (0 disables an optional check) (actuator) */
 typedef struct {
   double x_min; /* lower stroke limit, m */
@@ -594,7 +614,13 @@ typedef struct {
   double current_full_scale; /* ADC full scale, A */
 } rths_cfg_emu_sensor;
 void rths_cfg_emu_sensor_default(rths_cfg_emu_sensor *r);
-/* 0x8005 EMU_FAULT: a scheduled sensor fault (list) */
+/* 0x8020 EMU_DAQ: the emulated lab's data acquisition of one actuator: its sensors' true offsets (the lab delivers readings through the actuator's [actuator.calibration], inverted) (actuator) */
+typedef struct {
+  double force_offset; /* load-cell offset: reading = true force + offset (what the zeroing step removes), N */
+  double disp_offset; /* displacement transducer offset: reading = true displacement + offset, m */
+} rths_cfg_emu_daq;
+void rths_cfg_emu_daq_default(rths_cfg_emu_daq *r);
+/* 0x8005 EMU_FAULT: a scheduled sensor or laboratory I/O fault (list) */
 typedef struct {
   rths_cfg_enum_emu_fault kind; /* fault */
   uint64_t tick; /* first tick affected */
@@ -782,6 +808,28 @@ void rths_cfg_emu_coupled_act_default(rths_cfg_emu_coupled_act *r);
 #define RTHS_CFG_IFF_OMEGA_F_MAX 100000.0
 #define RTHS_CFG_ACT_IO_DISP_SCALE_MIN -1000000.0
 #define RTHS_CFG_ACT_IO_DISP_SCALE_MAX 1000000.0
+#define RTHS_CFG_ACT_CAL_DISP_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_DISP_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_DISP_OFFSET_MIN -10.0
+#define RTHS_CFG_ACT_CAL_DISP_OFFSET_MAX 10.0
+#define RTHS_CFG_ACT_CAL_FORCE_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_FORCE_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_FORCE_OFFSET_MIN -1000000000.0
+#define RTHS_CFG_ACT_CAL_FORCE_OFFSET_MAX 1000000000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_OFFSET_MIN -1000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_OFFSET_MAX 1000.0
+#define RTHS_CFG_ACT_CAL_CMD_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_CMD_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_CMD_OFFSET_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_CMD_OFFSET_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_OFFSET_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_OFFSET_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_ZERO_TICKS_MIN 1.0
+#define RTHS_CFG_ACT_CAL_ZERO_TICKS_MAX 1000000.0
 #define RTHS_CFG_SAFETY_X_MIN_MIN -10.0
 #define RTHS_CFG_SAFETY_X_MIN_MAX 10.0
 #define RTHS_CFG_SAFETY_X_MAX_MIN -10.0
@@ -999,6 +1047,10 @@ void rths_cfg_emu_coupled_act_default(rths_cfg_emu_coupled_act *r);
 #define RTHS_CFG_EMU_SENSOR_FORCE_FULL_SCALE_MAX 1000000000000.0
 #define RTHS_CFG_EMU_SENSOR_CURRENT_FULL_SCALE_MIN 0.0
 #define RTHS_CFG_EMU_SENSOR_CURRENT_FULL_SCALE_MAX 1000.0
+#define RTHS_CFG_EMU_DAQ_FORCE_OFFSET_MIN -1000000000.0
+#define RTHS_CFG_EMU_DAQ_FORCE_OFFSET_MAX 1000000000.0
+#define RTHS_CFG_EMU_DAQ_DISP_OFFSET_MIN -10.0
+#define RTHS_CFG_EMU_DAQ_DISP_OFFSET_MAX 10.0
 #define RTHS_CFG_EMU_FAULT_TICK_MIN 0.0
 #define RTHS_CFG_EMU_FAULT_TICK_MAX 9007199254740992.0
 #define RTHS_CFG_EMU_FAULT_DURATION_MIN 1.0
@@ -1085,6 +1137,8 @@ typedef struct {
   rths_cfg_iff iff[RTHS_MAX_ACT];
   uint32_t have_act_io[RTHS_MAX_ACT];
   rths_cfg_act_io act_io[RTHS_MAX_ACT];
+  uint32_t have_act_cal[RTHS_MAX_ACT];
+  rths_cfg_act_cal act_cal[RTHS_MAX_ACT];
   uint32_t have_safety[RTHS_MAX_ACT];
   rths_cfg_safety safety[RTHS_MAX_ACT];
   uint32_t have_safety_global;
@@ -1107,6 +1161,8 @@ typedef struct {
   rths_cfg_emu_spec emu_spec[RTHS_MAX_ACT];
   uint32_t have_emu_sensor[RTHS_MAX_ACT];
   rths_cfg_emu_sensor emu_sensor[RTHS_MAX_ACT];
+  uint32_t have_emu_daq[RTHS_MAX_ACT];
+  rths_cfg_emu_daq emu_daq[RTHS_MAX_ACT];
   uint32_t n_emu_fault;
   rths_cfg_view emu_fault[RTHS_EMU_MAX_FAULTS];
   uint32_t have_emu_coupled;
@@ -1130,6 +1186,7 @@ typedef struct {
   rths_cfg_view ix_mr[RTHS_MAX_ACT];
   rths_cfg_view ix_iff[RTHS_MAX_ACT];
   rths_cfg_view ix_act_io[RTHS_MAX_ACT];
+  rths_cfg_view ix_act_cal[RTHS_MAX_ACT];
   rths_cfg_view ix_safety[RTHS_MAX_ACT];
   rths_cfg_view ix_safety_global;
   rths_cfg_view ix_lti[RTHS_MAX_ACT];
@@ -1140,6 +1197,7 @@ typedef struct {
   rths_cfg_view ix_emu_act[RTHS_MAX_ACT];
   rths_cfg_view ix_emu_spec[RTHS_MAX_ACT];
   rths_cfg_view ix_emu_sensor[RTHS_MAX_ACT];
+  rths_cfg_view ix_emu_daq[RTHS_MAX_ACT];
   rths_cfg_view ix_emu_coupled;
   rths_cfg_view ix_emu_coupled_act[RTHS_MAX_ACT];
   rths_cfg_err err;

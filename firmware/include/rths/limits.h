@@ -18,6 +18,14 @@
 #define RTHS_MAX_DOF 256
 #endif
 
+/* @@ RTHS_INT_TANGENT_MAX_DOF: DOFs up to which rths_int_set_tangent (NEWMARK_MOD)
+ * refactors the n x n tangent in the step loop (O(n^3): about 3 n^3 flops, ~30 us at
+ * n = 32; six n x n scratch matrices in the integrator).  Larger models keep the
+ * initial tangent. */
+#ifndef RTHS_INT_TANGENT_MAX_DOF
+#define RTHS_INT_TANGENT_MAX_DOF 32
+#endif
+
 /* @@ RTHS_MAX_ACT: actuators (experimental degrees of freedom) driven per tick. */
 #ifndef RTHS_MAX_ACT
 #define RTHS_MAX_ACT 8
@@ -111,12 +119,18 @@
 #define RTHS_BLOB_MAX (8u * 1024u * 1024u)
 #endif
 
+/* @@ RTHS_EMU_MAX_ACT: actuators of one emulated laboratory (hil/emu): = RTHS_MAX_ACT, so
+ * every actuator the firmware drives can be emulated. */
+#ifndef RTHS_EMU_MAX_ACT
+#define RTHS_EMU_MAX_ACT RTHS_MAX_ACT
+#endif
+
 /* @@ RTHS_EMU_MAX_DELAY: samples of the emulator's pure-delay FIFO (1 s at 4096 Hz). */
 #ifndef RTHS_EMU_MAX_DELAY
 #define RTHS_EMU_MAX_DELAY 4096
 #endif
 
-/* @@ RTHS_EMU_MAX_FAULTS: scheduled sensor faults of the emulator. */
+/* @@ RTHS_EMU_MAX_FAULTS: scheduled faults of the emulator (sensor and I/O faults together). */
 #ifndef RTHS_EMU_MAX_FAULTS
 #define RTHS_EMU_MAX_FAULTS 32
 #endif

@@ -141,6 +141,10 @@ rths_status rths_exec_apply_command(rths_exec *x, rths_cmd c, const rths_hal_in 
   const rths_run_state st = x->state;
   const uint32_t act = atomic_load_explicit(&x->active, memory_order_relaxed);
   rths_exec_slot *s = &x->slot[act];
+  /* E-stop / interlock tripped: nothing may drive the actuators, nothing leaves HOLD */
+  if (in->interlock && (c == RTHS_CMD_ARM || c == RTHS_CMD_START ||
+                        (st == RTHS_RUN_HOLD && (c == RTHS_CMD_RESET || c == RTHS_CMD_LOAD))))
+    return RTHS_E_EXEC_INTERLOCK;
   switch (c) {
     case RTHS_CMD_LOAD:
       if (st == RTHS_RUN_ARMED || st == RTHS_RUN_RUNNING) return RTHS_E_EXEC_STATE;
@@ -159,6 +163,7 @@ rths_status rths_exec_apply_command(rths_exec *x, rths_cmd c, const rths_hal_in 
       for (uint32_t k = 0; k < s->n_act; ++k)
         if (!isfinite(in->disp[k])) return RTHS_E_NONFINITE; /* cannot ramp from an unknown position */
       reset_run(x, s, in);
+      rths_exec_zero_start(x, s); /* exec_io.c: the zeroing step first, if configured */
       memcpy(x->hold_target, s->init_cmd, sizeof x->hold_target);
       x->ramp_done = 0;
       x->state = RTHS_RUN_ARMED;
