@@ -74,6 +74,28 @@
 #define RTHS_TELEM_CHANNELS 32
 #endif
 
+/* @@ RTHS_SP_MAX_N: equations of a sparse (large-model) system, i.e. the free DOFs of
+ * an FE model after fixities and constraints.  Each equation costs ~80 B of symbolic
+ * factor and ~20 vectors of 8 B in the model and the sparse integrator.  A 2D frame of
+ * 10000 DOF + 1000 hinge DOFs fits. */
+#ifndef RTHS_SP_MAX_N
+#define RTHS_SP_MAX_N 16384
+#endif
+
+/* @@ RTHS_SP_MAX_NNZ: stored entries of one sparse matrix (full symmetric storage, both
+ * triangles; 12 B each).  A 2D frame has ~15 per DOF (a node and its 4 neighbours). */
+#ifndef RTHS_SP_MAX_NNZ
+#define RTHS_SP_MAX_NNZ 524288
+#endif
+
+/* @@ RTHS_SP_MAX_FACTOR: entries of a sparse Cholesky factor (supernodal blocks with
+ * their amalgamation zeros; 8 B each, plus a 4 B row index at most).  A 2D frame with
+ * nested dissection needs ~50-80 per DOF: 1M entries = 8 MiB covers ~13000 DOF.  The
+ * sparse integrator keeps two numeric factors of this size (P per step, D at start). */
+#ifndef RTHS_SP_MAX_FACTOR
+#define RTHS_SP_MAX_FACTOR 1048576
+#endif
+
 #if (RTHS_TELEM_RING & (RTHS_TELEM_RING - 1)) != 0
 #error "RTHS_TELEM_RING must be a power of two"
 #endif

@@ -34,6 +34,7 @@ extern "C" {
   X(RTHS_E_LA_NOT_SPD,           202, "matrix is not symmetric positive definite") \
   X(RTHS_E_LA_NOT_SYMMETRIC,     203, "matrix is not symmetric") \
   X(RTHS_E_LA_NO_CONVERGENCE,    204, "eigen solver did not converge") \
+  X(RTHS_E_LA_PATTERN,           205, "sparse matrix pattern invalid (index out of range, unsorted, unsymmetric or outside the analyzed pattern)") \
   X(RTHS_E_MODEL_MASS,           301, "mass matrix is not symmetric positive definite") \
   X(RTHS_E_MODEL_STIFFNESS,      302, "stiffness matrix is not symmetric or has negative entries on its diagonal") \
   X(RTHS_E_MODEL_DAMPING,        303, "damping specification invalid (zeta < 0, mode index out of range or equal modes)") \
