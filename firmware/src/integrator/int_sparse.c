@@ -1,0 +1,295 @@
+/* int_sparse.c -- CR, KR-alpha, MKR-alpha and explicit Newmark with one sparse solve
+ * per step (rths/int_sparse.h; derivation in docs/fe.md "Sparse path").
+ *
+ * Per step: two vector passes (predict), the caller's internal force, one forward and
+ * one backward supernodal triangular solve (rths_la_sp_solve), three vector passes
+ * (correct, commit).  No heap, no system call, no data-dependent branch beyond the
+ * finiteness checks. */
+#include <math.h>
+#include <string.h>
+
+#include "rths/int_sparse.h"
+#include "rths/la.h"
+
+#define RTHS_INT_SP_MAGIC 0x52545350u /* "RTSP" */
+
+/* configuration-time scratch (prepare is not reentrant, like sparse.h) */
+static uint32_t s_mptr[RTHS_SP_MAX_N + 1], s_mind[RTHS_SP_MAX_N];
+static double s_mval[RTHS_SP_MAX_N];
+static uint32_t s_pptr[RTHS_SP_MAX_N + 1], s_pind[RTHS_SP_MAX_NNZ];
+static double s_pval[RTHS_SP_MAX_NNZ];
+static uint32_t s_dptr[RTHS_SP_MAX_N + 1], s_dind[RTHS_SP_MAX_NNZ];
+static double s_dval[RTHS_SP_MAX_NNZ];
+
+static int prepared(const rths_int_sp *it) { return it && it->magic == RTHS_INT_SP_MAGIC; }
+
+static rths_status map_factor_status(rths_status s) {
+  return (s == RTHS_E_LA_NOT_SPD) ? RTHS_E_INT_SINGULAR : s;
+}
+
+static rths_status check_csr(const rths_la_csr *A, uint32_t n) {
+  if (!A) return RTHS_OK;
+  if (!A->ptr || !A->ind || !A->val) return RTHS_E_NULL;
+  if (A->n != n) return RTHS_E_SIZE;
+  return rths_la_csr_check(A, 1);
+}
+
+rths_status rths_int_sp_prepare(rths_int_sp *it, const rths_int_config *cfg,
+                                uint32_t weighting, uint32_t n, const double *m,
+                                const rths_la_csr *C, const rths_la_csr *K_ip,
+                                const rths_la_csr *C_ip, uint32_t order) {
+  if (!it || !cfg || !m) return RTHS_E_NULL;
+  rths_int_params p;
+  rths_status s = rths_int_params_of(cfg, &p);
+  if (s != RTHS_OK) return s;
+  const rths_int_kind kind = cfg->kind;
+  if (kind != RTHS_INT_CR && kind != RTHS_INT_KR_ALPHA && kind != RTHS_INT_MKR_ALPHA &&
+      kind != RTHS_INT_NEWMARK_EXPLICIT)
+    return RTHS_E_INT_KIND;
+  const double dt = cfg->dt;
+  if (!(dt > 0.0) || !isfinite(dt)) return RTHS_E_INT_DT;
+  if (weighting > RTHS_INT_SP_DISP) return RTHS_E_RANGE;
+  if (n == 0) return RTHS_E_SIZE;
+  if (n > RTHS_SP_MAX_N) return RTHS_E_CAPACITY;
+  for (uint32_t i = 0; i < n; ++i) {
+    if (!isfinite(m[i])) return RTHS_E_NONFINITE;
+    if (m[i] < 0.0) return RTHS_E_RANGE;
+  }
+  const int ne = (kind == RTHS_INT_NEWMARK_EXPLICIT);
+  if ((s = check_csr(ne ? C : K_ip, n)) != RTHS_OK) return s;
+  if ((s = check_csr(ne ? NULL : C_ip, n)) != RTHS_OK) return s;
+  if (ne)
+    for (uint32_t i = 0; i < n; ++i)
+      if (!(m[i] > 0.0)) return RTHS_E_INT_SINGULAR;
+
+  /* from here on the old preparation is overwritten */
+  it->magic = 0;
+  it->phase = RTHS_INT_PH_NONE;
+  for (uint32_t i = 0; i <= n; ++i) s_mptr[i] = i;
+  for (uint32_t i = 0; i < n; ++i) {
+    s_mind[i] = i;
+    s_mval[i] = m[i];
+  }
+  const rths_la_csr M = {n, n, s_mptr, s_mind, s_mval};
+  const double af = p.alpha_f, am = p.alpha_m, g = p.gamma, be = p.beta;
+  const double c1 = ne ? 1.0 : 1.0 - af, c2 = ne ? 0.0 : af - am;
+  rths_la_csr_buf Pb = {0, 0, RTHS_SP_MAX_N, RTHS_SP_MAX_NNZ, s_pptr, s_pind, s_pval};
+  rths_la_csr_buf Db = {0, 0, RTHS_SP_MAX_N, RTHS_SP_MAX_NNZ, s_dptr, s_dind, s_dval};
+  const int has_D = !ne && c2 != 0.0;
+  if (ne) {
+    const rths_la_csr *t[2] = {&M, C};
+    const double c[2] = {1.0, g * dt};
+    s = rths_la_csr_lincomb(&Pb, C ? 2 : 1, c, t);
+  } else {
+    const rths_la_csr *t[3] = {&M, C_ip, K_ip};
+    const double cp[3] = {1.0 - am, (1.0 - af) * g * dt, (1.0 - af) * be * dt * dt};
+    s = rths_la_csr_lincomb(&Pb, 3, cp, t);
+    if (s == RTHS_OK && has_D) {
+      const double cd[3] = {1.0, g * dt, be * dt * dt};
+      s = rths_la_csr_lincomb(&Db, 3, cd, t);
+    }
+  }
+  if (s != RTHS_OK) return s;
+  const rths_la_csr P = rths_la_csr_view(&Pb), D = rths_la_csr_view(&Db);
+  s = rths_la_sp_analyze(&it->sym, &P, order, NULL);
+  if (s != RTHS_OK) return s;
+  it->bad_col = UINT32_MAX;
+  s = rths_la_sp_factor(&it->sym, &P, it->P, RTHS_SP_MAX_FACTOR, &it->bad_col);
+  if (s != RTHS_OK) return map_factor_status(s);
+  if (has_D) {
+    s = rths_la_sp_factor(&it->sym, &D, it->D, RTHS_SP_MAX_FACTOR, &it->bad_col);
+    if (s != RTHS_OK) return map_factor_status(s);
+  }
+  it->cfg = *cfg;
+  it->cfg.K_e0 = NULL;
+  it->par = p;
+  it->weighting = (kind == RTHS_INT_KR_ALPHA || kind == RTHS_INT_MKR_ALPHA) ? weighting
+                                                                           : RTHS_INT_SP_FORCE;
+  it->n = n;
+  it->has_D = (uint32_t)has_D;
+  it->step = 0;
+  it->c1 = c1;
+  it->c2 = c2;
+  it->c_u2 = (kind == RTHS_INT_CR) ? 1.0 : 0.5 + g;
+  memcpy(it->m, m, sizeof(double) * n);
+  it->phase = RTHS_INT_PH_PREPARED;
+  it->magic = RTHS_INT_SP_MAGIC;
+  return RTHS_OK;
+}
+
+rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v0,
+                              const double *Q0, const double *F0) {
+  if (!it) return RTHS_E_NULL;
+  if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
+  const uint32_t n = it->n;
+  if ((u0 && !rths_la_all_finite(n, u0)) || (v0 && !rths_la_all_finite(n, v0)) ||
+      (Q0 && !rths_la_all_finite(n, Q0)) || (F0 && !rths_la_all_finite(n, F0)))
+    return RTHS_E_NONFINITE;
+  double *p = it->p1; /* scratch until accepted */
+  for (uint32_t i = 0; i < n; ++i) {
+    it->F0[i] = F0 ? F0[i] : 0.0;
+    it->Q0[i] = Q0 ? Q0[i] : 0.0;
+    p[i] = it->F0[i] - it->Q0[i];
+  }
+  if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
+    for (uint32_t i = 0; i < n; ++i) it->a[i] = p[i] / it->m[i];
+    if (!rths_la_all_finite(n, it->a)) return RTHS_E_INT_DIVERGED;
+  } else {
+    /* q0 = D^-1 p0 (P = c1 D when c2 = 0) */
+    if (it->has_D) {
+      rths_la_sp_solve(&it->sym, it->D, p, it->q, it->work);
+    } else {
+      rths_la_sp_solve(&it->sym, it->P, p, it->q, it->work);
+      for (uint32_t i = 0; i < n; ++i) it->q[i] *= it->c1;
+    }
+    if (!rths_la_all_finite(n, it->q)) return RTHS_E_INT_DIVERGED;
+    for (uint32_t i = 0; i < n; ++i) {
+      it->p[i] = p[i];
+      it->a[i] = (it->m[i] > 0.0) ? p[i] / it->m[i] : 0.0;
+    }
+  }
+  for (uint32_t i = 0; i < n; ++i) {
+    it->u[i] = u0 ? u0[i] : 0.0;
+    it->v[i] = v0 ? v0[i] : 0.0;
+  }
+  it->step = 0;
+  it->phase = RTHS_INT_PH_READY;
+  return RTHS_OK;
+}
+
+rths_status rths_int_sp_predict(rths_int_sp *it, double *u_next) {
+  if (!it || !u_next) return RTHS_E_NULL;
+  if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
+  if (it->phase != RTHS_INT_PH_READY) return RTHS_E_INT_SEQUENCE;
+  const uint32_t n = it->n;
+  const double dt = it->cfg.dt;
+  const double *restrict u = it->u, *restrict v = it->v;
+  double *restrict u1 = it->u1, *restrict v1 = it->v1, *restrict ue = it->ue,
+                   *restrict ve = it->ve;
+  if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
+    const double *restrict a = it->a;
+    const double h = 0.5 * dt * dt, cv = (1.0 - it->par.gamma) * dt;
+    for (uint32_t i = 0; i < n; ++i) {
+      u1[i] = u[i] + dt * v[i] + h * a[i];
+      ve[i] = v[i] + cv * a[i];
+      ue[i] = u1[i];
+    }
+  } else {
+    const double *restrict q = it->q;
+    const double c2 = dt * dt * it->c_u2, c1 = it->c1;
+    if (it->weighting == RTHS_INT_SP_DISP) {
+      for (uint32_t i = 0; i < n; ++i) {
+        const double du = dt * v[i] + c2 * q[i], dv = dt * q[i];
+        u1[i] = u[i] + du;
+        v1[i] = v[i] + dv;
+        ue[i] = u[i] + c1 * du;
+        ve[i] = v[i] + c1 * dv;
+      }
+    } else {
+      for (uint32_t i = 0; i < n; ++i) {
+        u1[i] = u[i] + dt * v[i] + c2 * q[i];
+        v1[i] = v[i] + dt * q[i];
+        ue[i] = u1[i];
+        ve[i] = v1[i];
+      }
+    }
+  }
+  if (!rths_la_all_finite(n, u1)) return RTHS_E_INT_DIVERGED;
+  memcpy(u_next, u1, sizeof(double) * n);
+  it->phase = RTHS_INT_PH_PREDICTED;
+  return RTHS_OK;
+}
+
+rths_status rths_int_sp_correct(rths_int_sp *it, const double *Q_eval, const double *F_next) {
+  if (!it || !Q_eval || !F_next) return RTHS_E_NULL;
+  if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
+  if (it->phase != RTHS_INT_PH_PREDICTED) return RTHS_E_INT_SEQUENCE;
+  const uint32_t n = it->n;
+  if (!rths_la_all_finite(n, Q_eval) || !rths_la_all_finite(n, F_next))
+    return RTHS_E_NONFINITE;
+  double *restrict b = it->b, *restrict y = it->y;
+  if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
+    for (uint32_t i = 0; i < n; ++i) b[i] = F_next[i] - Q_eval[i];
+    rths_la_sp_solve(&it->sym, it->P, b, it->a1, it->work);
+    const double gdt = it->par.gamma * it->cfg.dt;
+    for (uint32_t i = 0; i < n; ++i) it->v1[i] = it->ve[i] + gdt * it->a1[i];
+    if (!rths_la_all_finite(n, it->a1) || !rths_la_all_finite(n, it->v1))
+      return RTHS_E_INT_DIVERGED;
+  } else {
+    const double c1 = it->c1, af = 1.0 - c1, c2 = it->c2, ic1 = 1.0 / c1;
+    const double *restrict p = it->p, *restrict F0 = it->F0, *restrict Q0 = it->Q0;
+    if (it->weighting == RTHS_INT_SP_DISP)
+      for (uint32_t i = 0; i < n; ++i) b[i] = (c1 * F_next[i] + af * F0[i]) - Q_eval[i] - p[i];
+    else
+      for (uint32_t i = 0; i < n; ++i)
+        b[i] = c1 * (F_next[i] - Q_eval[i]) + af * (F0[i] - Q0[i]) - p[i];
+    rths_la_sp_solve(&it->sym, it->P, b, y, it->work);
+    const double *restrict m = it->m, *restrict q = it->q;
+    double *restrict p1 = it->p1, *restrict q1 = it->q1, *restrict a1 = it->a1;
+    for (uint32_t i = 0; i < n; ++i) {
+      q1[i] = q[i] + y[i];
+      p1[i] = p[i] + (b[i] - c2 * m[i] * y[i]) * ic1;
+      a1[i] = (m[i] > 0.0) ? p1[i] / m[i] : 0.0;
+    }
+    if (!rths_la_all_finite(n, q1) || !rths_la_all_finite(n, p1)) return RTHS_E_INT_DIVERGED;
+  }
+  memcpy(it->F1, F_next, sizeof(double) * n);
+  memcpy(it->Q1, Q_eval, sizeof(double) * n);
+  it->phase = RTHS_INT_PH_CORRECTED;
+  return RTHS_OK;
+}
+
+rths_status rths_int_sp_commit(rths_int_sp *it) {
+  if (!it) return RTHS_E_NULL;
+  if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
+  if (it->phase != RTHS_INT_PH_CORRECTED) return RTHS_E_INT_SEQUENCE;
+  const size_t bn = sizeof(double) * it->n;
+  memcpy(it->u, it->u1, bn);
+  memcpy(it->v, it->v1, bn);
+  memcpy(it->a, it->a1, bn);
+  if (it->cfg.kind != RTHS_INT_NEWMARK_EXPLICIT) {
+    memcpy(it->p, it->p1, bn);
+    memcpy(it->q, it->q1, bn);
+  }
+  memcpy(it->F0, it->F1, bn);
+  memcpy(it->Q0, it->Q1, bn);
+  it->step++;
+  it->phase = RTHS_INT_PH_READY;
+  return RTHS_OK;
+}
+
+/* ---- accessors --------------------------------------------------------------------- */
+
+const double *rths_int_sp_u(const rths_int_sp *it) { return prepared(it) ? it->u : NULL; }
+const double *rths_int_sp_v(const rths_int_sp *it) { return prepared(it) ? it->v : NULL; }
+const double *rths_int_sp_a(const rths_int_sp *it) { return prepared(it) ? it->a : NULL; }
+const double *rths_int_sp_u_eval(const rths_int_sp *it) {
+  return (prepared(it) && (it->phase == RTHS_INT_PH_PREDICTED || it->phase == RTHS_INT_PH_CORRECTED))
+             ? it->ue
+             : NULL;
+}
+const double *rths_int_sp_v_eval(const rths_int_sp *it) {
+  return (prepared(it) && (it->phase == RTHS_INT_PH_PREDICTED || it->phase == RTHS_INT_PH_CORRECTED))
+             ? it->ve
+             : NULL;
+}
+const double *rths_int_sp_v_next(const rths_int_sp *it) {
+  if (!prepared(it)) return NULL;
+  if (it->phase == RTHS_INT_PH_CORRECTED) return it->v1;
+  if (it->phase == RTHS_INT_PH_PREDICTED && it->cfg.kind != RTHS_INT_NEWMARK_EXPLICIT)
+    return it->v1;
+  return NULL;
+}
+uint64_t rths_int_sp_step(const rths_int_sp *it) { return prepared(it) ? it->step : 0; }
+double rths_int_sp_time(const rths_int_sp *it) {
+  return prepared(it) ? (double)it->step * it->cfg.dt : 0.0;
+}
+uint32_t rths_int_sp_n(const rths_int_sp *it) { return prepared(it) ? it->n : 0; }
+double rths_int_sp_w_new(const rths_int_sp *it) { return prepared(it) ? it->c1 : 0.0; }
+double rths_int_sp_w_old(const rths_int_sp *it) { return prepared(it) ? 1.0 - it->c1 : 0.0; }
+size_t rths_int_sp_step_bytes(const rths_int_sp *it) {
+  return prepared(it) ? rths_la_sp_solve_bytes(&it->sym) + sizeof(double) * it->n : 0;
+}
+const rths_la_sp_sym *rths_int_sp_symbolic(const rths_int_sp *it) {
+  return prepared(it) ? &it->sym : NULL;
+}
