@@ -176,6 +176,7 @@ clean:
 include firmware/target/target.mk
 include hil/rt/rt.mk
 include tests/fe/fe_elements.mk
+include tests/fe/fe_model.mk
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
 include tests/fuzz/fuzz.mk

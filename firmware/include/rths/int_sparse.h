@@ -111,6 +111,12 @@ RTHS_MUST_CHECK rths_status rths_int_sp_predict(rths_int_sp *it, double *u_next)
 RTHS_MUST_CHECK rths_status rths_int_sp_correct(rths_int_sp *it, const double *Q_eval,
                                                const double *F_next);
 
+/* As correct, with the load given at the evaluation time rths_int_sp_t_eval (DISP:
+ * t_i + (1 - alpha_f) dt, as OpenSees applies it; otherwise t_{i+1}): for DISP weighting
+ * b = F_eval - Q_eval - p (no interpolation of the load between the steps). */
+RTHS_MUST_CHECK rths_status rths_int_sp_correct_eval(rths_int_sp *it, const double *Q_eval,
+                                                    const double *F_eval);
+
 RTHS_MUST_CHECK rths_status rths_int_sp_commit(rths_int_sp *it);
 
 /* Accessors (NULL / 0 before prepare).  u, v, a: committed state (a = p / m, 0 where
@@ -124,6 +130,8 @@ const double *rths_int_sp_u_eval(const rths_int_sp *it);
 const double *rths_int_sp_v_eval(const rths_int_sp *it);
 const double *rths_int_sp_v_next(const rths_int_sp *it);
 uint64_t rths_int_sp_step(const rths_int_sp *it);
+/* time of the load for correct_eval, s (see there) */
+double rths_int_sp_t_eval(const rths_int_sp *it);
 double rths_int_sp_time(const rths_int_sp *it);
 uint32_t rths_int_sp_n(const rths_int_sp *it);
 /* weights of the new and old step in the load / force weighting: c1 = 1 - alpha_f, alpha_f

@@ -103,6 +103,90 @@
 #define RTHS_TELEM_CHANNELS 32
 #endif
 
+/* ---- finite-element substructure (fe_model.h) ------------------------------------- */
+
+/* @@ RTHS_FE_MAX_NODES: nodes of an FE model (2D: 3 DOFs each). */
+#ifndef RTHS_FE_MAX_NODES
+#define RTHS_FE_MAX_NODES 8192
+#endif
+
+/* @@ RTHS_FE_MAX_ELEMS: elements of an FE model (all types). */
+#ifndef RTHS_FE_MAX_ELEMS
+#define RTHS_FE_MAX_ELEMS 8192
+#endif
+
+/* @@ RTHS_FE_MAX_MATS: uniaxial materials of an FE model. */
+#ifndef RTHS_FE_MAX_MATS
+#define RTHS_FE_MAX_MATS 256
+#endif
+
+/* @@ RTHS_FE_MAX_SECS: fiber sections of an FE model. */
+#ifndef RTHS_FE_MAX_SECS
+#define RTHS_FE_MAX_SECS 64
+#endif
+
+/* @@ RTHS_FE_MAX_SEC_PARTS: patches, layers and single fibers of all sections together. */
+#ifndef RTHS_FE_MAX_SEC_PARTS
+#define RTHS_FE_MAX_SEC_PARTS 512
+#endif
+
+/* @@ RTHS_FE_MAX_FIBERS: fibers of all sections together (generated at configuration). */
+#ifndef RTHS_FE_MAX_FIBERS
+#define RTHS_FE_MAX_FIBERS 8192
+#endif
+
+/* @@ RTHS_FE_MAX_SLOTS: material states of all elements together (a zeroLength hinge
+ * needs 1 per direction, a dispBeamColumn n_ip x fibers); kept twice (committed and
+ * trial), 160 B each: 32768 slots = 10 MiB. */
+#ifndef RTHS_FE_MAX_SLOTS
+#define RTHS_FE_MAX_SLOTS 32768
+#endif
+
+/* @@ RTHS_FE_MAX_MPC: multi-point constraints (equalDOF / rigid-diaphragm pairs). */
+#ifndef RTHS_FE_MAX_MPC
+#define RTHS_FE_MAX_MPC 8192
+#endif
+
+/* @@ RTHS_FE_MAX_SERIES: time series (Path, Linear, Constant, Trig). */
+#ifndef RTHS_FE_MAX_SERIES
+#define RTHS_FE_MAX_SERIES 16
+#endif
+
+/* @@ RTHS_FE_MAX_SAMPLES: samples of all Path time series together (a 60 s record at
+ * 200 Hz is 12000). */
+#ifndef RTHS_FE_MAX_SAMPLES
+#define RTHS_FE_MAX_SAMPLES 131072
+#endif
+
+/* @@ RTHS_FE_MAX_EXCITE: uniform excitations (one per direction at most is typical). */
+#ifndef RTHS_FE_MAX_EXCITE
+#define RTHS_FE_MAX_EXCITE 3
+#endif
+
+/* @@ RTHS_FE_MAX_PATTERNS: plain load patterns; RTHS_FE_MAX_NODAL_LOADS: their nodal
+ * loads together. */
+#ifndef RTHS_FE_MAX_PATTERNS
+#define RTHS_FE_MAX_PATTERNS 8
+#endif
+#ifndef RTHS_FE_MAX_NODAL_LOADS
+#define RTHS_FE_MAX_NODAL_LOADS 4096
+#endif
+
+/* @@ RTHS_FE_MAX_RECORDERS: recorded quantities (telemetry channels of the FE model). */
+#ifndef RTHS_FE_MAX_RECORDERS
+#define RTHS_FE_MAX_RECORDERS 32
+#endif
+
+/* @@ RTHS_FE_MAX_ACT_TERMS: model DOFs in one actuator's DOF combination w. */
+#ifndef RTHS_FE_MAX_ACT_TERMS
+#define RTHS_FE_MAX_ACT_TERMS 8
+#endif
+
+/* @@ RTHS_FE_MAX_REACTION_TERMS: element contributions to all reaction recorders. */
+#ifndef RTHS_FE_MAX_REACTION_TERMS
+#define RTHS_FE_MAX_REACTION_TERMS 1024
+#endif
+
 /* @@ RTHS_SP_MAX_N: equations of a sparse (large-model) system, i.e. the free DOFs of
  * an FE model after fixities and constraints.  Each equation costs ~80 B of symbolic
  * factor and ~20 vectors of 8 B in the model and the sparse integrator.  A 2D frame of

@@ -57,6 +57,15 @@ extern "C" {
   X(RTHS_E_FE_ELEM_GEOM,         339, "frame element geometry invalid (length)") \
   X(RTHS_E_FE_ELEM_MAT,          340, "frame element material or section reference invalid") \
   X(RTHS_E_FE_ELEM_SOLVE,        341, "frame element state determination failed (singular flexibility)") \
+  X(RTHS_E_FE_NODE,              350, "FE model: node reference unknown, or node data invalid") \
+  X(RTHS_E_FE_CONSTRAINT,        351, "FE model: constraint invalid (fixed, cyclic or conflicting DOF)") \
+  X(RTHS_E_FE_MASS,              352, "FE model: nodal mass invalid") \
+  X(RTHS_E_FE_DAMPING,           353, "FE model: damping invalid") \
+  X(RTHS_E_FE_LOAD,              354, "FE model: time series, excitation or load pattern invalid") \
+  X(RTHS_E_FE_RECORDER,          355, "FE model: recorder invalid") \
+  X(RTHS_E_FE_ACTUATOR,          356, "FE model: actuator DOF combination invalid") \
+  X(RTHS_E_FE_SINGULAR,          357, "FE model: the integration matrix is singular (unrestrained mechanism or massless DOF)") \
+  X(RTHS_E_FE_SECTION,           358, "FE model: section definition invalid") \
   X(RTHS_E_INT_KIND,             401, "unknown integrator kind") \
   X(RTHS_E_INT_DT,               402, "integration time step must be finite and > 0") \
   X(RTHS_E_INT_RHO,              403, "rho_inf must be in [0, 1]") \

@@ -200,7 +200,8 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *u_next) {
   return RTHS_OK;
 }
 
-rths_status rths_int_sp_correct(rths_int_sp *it, const double *Q_eval, const double *F_next) {
+static rths_status correct(rths_int_sp *it, const double *Q_eval, const double *F_next,
+                           int at_eval) {
   if (!it || !Q_eval || !F_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_PREDICTED) return RTHS_E_INT_SEQUENCE;
@@ -218,7 +219,9 @@ rths_status rths_int_sp_correct(rths_int_sp *it, const double *Q_eval, const dou
   } else {
     const double c1 = it->c1, af = 1.0 - c1, c2 = it->c2, ic1 = 1.0 / c1;
     const double *restrict p = it->p, *restrict F0 = it->F0, *restrict Q0 = it->Q0;
-    if (it->weighting == RTHS_INT_SP_DISP)
+    if (it->weighting == RTHS_INT_SP_DISP && at_eval)
+      for (uint32_t i = 0; i < n; ++i) b[i] = F_next[i] - Q_eval[i] - p[i];
+    else if (it->weighting == RTHS_INT_SP_DISP)
       for (uint32_t i = 0; i < n; ++i) b[i] = (c1 * F_next[i] + af * F0[i]) - Q_eval[i] - p[i];
     else
       for (uint32_t i = 0; i < n; ++i)
@@ -237,6 +240,15 @@ rths_status rths_int_sp_correct(rths_int_sp *it, const double *Q_eval, const dou
   memcpy(it->Q1, Q_eval, sizeof(double) * n);
   it->phase = RTHS_INT_PH_CORRECTED;
   return RTHS_OK;
+}
+
+rths_status rths_int_sp_correct(rths_int_sp *it, const double *Q_eval, const double *F_next) {
+  return correct(it, Q_eval, F_next, 0);
+}
+
+rths_status rths_int_sp_correct_eval(rths_int_sp *it, const double *Q_eval,
+                                     const double *F_eval) {
+  return correct(it, Q_eval, F_eval, 1);
 }
 
 rths_status rths_int_sp_commit(rths_int_sp *it) {
@@ -283,6 +295,11 @@ const double *rths_int_sp_v_next(const rths_int_sp *it) {
 uint64_t rths_int_sp_step(const rths_int_sp *it) { return prepared(it) ? it->step : 0; }
 double rths_int_sp_time(const rths_int_sp *it) {
   return prepared(it) ? (double)it->step * it->cfg.dt : 0.0;
+}
+double rths_int_sp_t_eval(const rths_int_sp *it) {
+  if (!prepared(it)) return 0.0;
+  const double w = (it->weighting == RTHS_INT_SP_DISP) ? it->c1 : 1.0;
+  return ((double)it->step + w) * it->cfg.dt;
 }
 uint32_t rths_int_sp_n(const rths_int_sp *it) { return prepared(it) ? it->n : 0; }
 double rths_int_sp_w_new(const rths_int_sp *it) { return prepared(it) ? it->c1 : 0.0; }
