@@ -220,6 +220,7 @@ typedef struct {
   uint32_t prepared;
   uint32_t n_nodes, n_eq, n_elems, n_nl, n_rayleigh_nl;
   uint32_t has_rate;          /* a nonlinear element has rate-dependent materials */
+  uint32_t has_lin_n;         /* linear elements without Rayleigh exist (K_lin_n used) */
   double alpha_m, beta_k;
   int32_t eq[3 * RTHS_FE_MAX_NODES]; /* node DOF -> equation, -1 fixed */
   uint8_t comp[RTHS_SP_MAX_N];       /* component of each equation */

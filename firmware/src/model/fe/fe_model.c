@@ -630,7 +630,10 @@ rths_status rths_fe_prepare(rths_fe_model *m, const rths_fe_desc *d, rths_fe_err
     }
     m->el_linear[e] = (uint8_t)!s_looped[e];
     m->nl_pos[e] = UINT32_MAX;
-    if (!s_looped[e]) continue;
+    if (!s_looped[e]) {
+      if (!rths_fe_elem_rayleigh(&m->el[e])) m->has_lin_n = 1;
+      continue;
+    }
     const uint32_t pos = m->n_nl++;
     m->nl[pos] = e;
     m->nl_pos[e] = pos;
@@ -752,7 +755,7 @@ rths_status rths_fe_internal_force(rths_fe_model *m, const double *u, const doub
   } else {
     rths_la_csr_gemv(&Klr, u, Q, 0);
   }
-  if (m->K_lin_n.nnz > n) { /* more than the structural diagonal */
+  if (m->has_lin_n) {
     const rths_la_csr Kln = view(m, &m->K_lin_n);
     rths_la_csr_gemv(&Kln, u, Q, 1);
   }
