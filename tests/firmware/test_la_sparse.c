@@ -25,7 +25,7 @@ static rths_la_csr_buf buf = {0, 0, RTHS_SP_MAX_N, RTHS_SP_MAX_NNZ, bptr, bind, 
 static rths_la_sp_sym sym;
 static double Lv[RTHS_SP_MAX_FACTOR];
 static double bvec[RTHS_SP_MAX_N], xvec[RTHS_SP_MAX_N], rvec[RTHS_SP_MAX_N],
-    work[2 * RTHS_SP_MAX_N], mass[RTHS_SP_MAX_N];
+    work[2 * RTHS_SP_MAX_N + 8], mass[RTHS_SP_MAX_N];
 static double Ad[256 * 256], LU[256 * 256], xd[256];
 static int32_t piv[256];
 

@@ -296,7 +296,8 @@ rths_la_csr rths_fe_K_lin(const rths_fe_model *m, int rayleigh);
 /* Internal force at (u, v) (equation vectors, m and m/s), time step dt (s, rate
  * elements): Q = R(u, v) (+ C v when rayleigh = 1).  Trial states from the committed
  * ones (any number of calls per step).  Codes: RTHS_E_NULL, RTHS_E_EXEC_NO_CONFIG,
- * RTHS_E_NONFINITE, an element code (trial states then stay at the committed ones). */
+ * RTHS_E_NONFINITE (dt), an element code (the elements check their inputs and results;
+ * the sparse products are not checked here: rths_int_sp_correct refuses a non-finite Q). */
 RTHS_MUST_CHECK rths_status rths_fe_internal_force(rths_fe_model *m, const double *u,
                                                   const double *v, double dt, int rayleigh,
                                                   double *Q);

@@ -61,18 +61,19 @@ typedef struct {
   uint32_t weighting;  /* rths_int_sp_weighting */
   uint32_t n;
   uint32_t has_D;      /* D factored separately (c2 != 0) */
+  uint32_t cur;        /* bank of the committed state (0 / 1); commit flips it */
   uint64_t step;
   double c1, c2, c_u2; /* 1 - alpha_f, alpha_f - alpha_m, dt^2 coefficient of q */
   uint32_t bad_col;    /* equation that failed the factorization (diagnostic) */
   rths_la_sp_sym sym;  /* symbolic factor of P (= of D) */
   double m[RTHS_SP_MAX_N];     /* lumped masses, kg (>= 0) */
-  double u[RTHS_SP_MAX_N], v[RTHS_SP_MAX_N], a[RTHS_SP_MAX_N];
-  double p[RTHS_SP_MAX_N], q[RTHS_SP_MAX_N];  /* M a, D^-1 M a (NE: unused) */
-  double F0[RTHS_SP_MAX_N], Q0[RTHS_SP_MAX_N];
-  double u1[RTHS_SP_MAX_N], v1[RTHS_SP_MAX_N], ue[RTHS_SP_MAX_N], ve[RTHS_SP_MAX_N];
-  double b[RTHS_SP_MAX_N], y[RTHS_SP_MAX_N], F1[RTHS_SP_MAX_N], Q1[RTHS_SP_MAX_N];
-  double p1[RTHS_SP_MAX_N], q1[RTHS_SP_MAX_N], a1[RTHS_SP_MAX_N];
-  double work[2 * RTHS_SP_MAX_N];
+  double minv[RTHS_SP_MAX_N];  /* 1 / m (0 where m = 0) */
+  /* two banks: [cur] committed step i, [1 - cur] the step in progress */
+  double u[2][RTHS_SP_MAX_N], v[2][RTHS_SP_MAX_N], a[2][RTHS_SP_MAX_N];
+  double p[2][RTHS_SP_MAX_N], q[2][RTHS_SP_MAX_N]; /* M a, D^-1 M a (NE: unused) */
+  double F[2][RTHS_SP_MAX_N], Q[2][RTHS_SP_MAX_N];
+  double ue[RTHS_SP_MAX_N], ve[RTHS_SP_MAX_N], b[RTHS_SP_MAX_N], y[RTHS_SP_MAX_N];
+  double work[2 * RTHS_SP_MAX_N + 8];
   _Alignas(64) double P[RTHS_SP_MAX_FACTOR]; /* numeric factor of P */
   _Alignas(64) double D[RTHS_SP_MAX_FACTOR]; /* numeric factor of D (has_D) */
 } rths_int_sp;

@@ -101,8 +101,8 @@ typedef struct {
   uint32_t ns;          /* supernodes */
   uint32_t order;       /* rths_la_order used */
   uint32_t identity;    /* 1 when perm is the identity (solve skips the permutation) */
-  uint32_t max_nt;      /* largest supernode block height (nc + nr) */
-  uint32_t n_rows;      /* entries of rows[] in use */
+  uint32_t max_nt;      /* largest supernode block height (nc + padded nr) */
+  uint32_t n_rows;      /* entries of rows[] in use (padded) */
   uint64_t nnz_l;       /* true nonzeros of L (incl. diagonal) */
   uint64_t n_val;       /* stored block entries (lower trapezoids incl. amalgamation zeros) */
   uint64_t n_alloc;     /* value-array entries in use (square diagonal blocks) */
@@ -110,7 +110,10 @@ typedef struct {
   uint32_t perm[RTHS_SP_MAX_N];   /* new index -> original index */
   uint32_t iperm[RTHS_SP_MAX_N];  /* original index -> new index */
   uint32_t sn_first[RTHS_SP_MAX_N + 1]; /* first column of each supernode (ns + 1) */
-  uint32_t sn_row[RTHS_SP_MAX_N + 1];   /* rows[] offset of the rows below the block */
+  uint32_t sn_row[RTHS_SP_MAX_N + 1];   /* rows[] offset of the rows below the block; the
+                                           count is padded to a multiple of RTHS_SP_PAD with
+                                           the dummy row n (zero values) */
+  uint32_t sn_nr[RTHS_SP_MAX_N];        /* real rows below the block */
   uint32_t sn_val[RTHS_SP_MAX_N + 1];   /* value offset of the block */
   uint32_t rows[RTHS_SP_MAX_FACTOR];    /* row indices below each diagonal block, sorted */
 } rths_la_sp_sym;
@@ -140,16 +143,20 @@ RTHS_MUST_CHECK rths_status rths_la_sp_analyze(rths_la_sp_sym *sym, const rths_l
 RTHS_MUST_CHECK rths_status rths_la_sp_factor(const rths_la_sp_sym *sym, const rths_la_csr *A,
                                              double *val, uint64_t cap, uint32_t *bad_col);
 
+/* Rows below each diagonal block are padded to a multiple of RTHS_SP_PAD, so the
+ * rectangular part of every block is processed by whole SIMD vectors. */
+#define RTHS_SP_PAD 4u
+
 /* ---- per-step kernels --------------------------------------------------------------- */
 
-/* x = A^-1 b with the factor (sym, val).  work: sym->n + sym->max_nt doubles (not
- * aliasing b or x).  x may alias b. */
+/* x = A^-1 b with the factor (sym, val).  work: rths_la_sp_work(sym) doubles (not
+ * aliasing b or x), at most 2 n + 8.  x may alias b. */
 void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double *b,
                       double *x, double *work);
 
 /* Doubles of solve work for sym. */
 static inline size_t rths_la_sp_work(const rths_la_sp_sym *sym) {
-  return (size_t)sym->n + sym->max_nt;
+  return (size_t)sym->n + 1u + sym->max_nt;
 }
 
 /* Bytes of factor data a solve reads (values + row indices). */

@@ -10,12 +10,15 @@
 /* Cost model of the automatic choice (docs/fe.md "Dense or sparse"): a step of the
  * dense path streams its packed matrices (KR with diagonal M: alpha1, C and Mhat^-1,
  * n x pad(n) each) at DENSE_GBS; the sparse path reads its factor twice and pays
- * per-supernode overhead (rths_la_sp_sym.cost, bytes-equivalent) at SPARSE_GBS, plus the
- * sparse products of the model at CSR_GBS.  Calibrated with tests/bench/bench_fe.c on this
- * machine (one core, median). */
-#define DENSE_GBS 20.0
+ * per-supernode overhead (rths_la_sp_sym.cost, bytes-equivalent) at SPARSE_GBS; both
+ * pay the model's sparse products at CSR_GBS and their vector passes (VEC_*_NS per
+ * equation).  Calibrated with tests/bench/bench_fe.c ("Dense vs sparse") on this machine,
+ * one core, medians of 2000 steps (measured crossover: 26 DOF dense, 72 DOF sparse). */
+#define DENSE_GBS 35.0
 #define SPARSE_GBS 20.0
 #define CSR_GBS 8.0
+#define VEC_DENSE_NS 10.0
+#define VEC_SPARSE_NS 25.0
 
 static double s_Md[RTHS_MAX_DOF * RTHS_MAX_DOF], s_Cd[RTHS_MAX_DOF * RTHS_MAX_DOF],
     s_Kd[RTHS_MAX_DOF * RTHS_MAX_DOF], s_Cipd[RTHS_MAX_DOF * RTHS_MAX_DOF];
@@ -70,13 +73,13 @@ rths_status rths_exec_fe_prepare(rths_exec_fe *x, rths_fe_model *fe, rths_int_sp
     }
     if (s != RTHS_OK) return s;
     const rths_la_sp_sym *sym = rths_int_sp_symbolic(sp);
-    x->rep.sparse_us = (sym->cost / SPARSE_GBS + csr_b / CSR_GBS) * 1e-3;
+    x->rep.sparse_us = (sym->cost / SPARSE_GBS + csr_b / CSR_GBS + VEC_SPARSE_NS * n) * 1e-3;
     x->rep.factor_nnz = sym->n_val;
   }
   if (dense_ok) {
     const double np = (double)RTHS_INT_PAD(n), nn = (double)n;
     const double mats = (k == RTHS_INT_NEWMARK_EXPLICIT) ? 2.0 : 3.0;
-    x->rep.dense_us = (mats * nn * np * 8.0 / DENSE_GBS + csr_b / CSR_GBS) * 1e-3;
+    x->rep.dense_us = (mats * nn * np * 8.0 / DENSE_GBS + csr_b / CSR_GBS + VEC_DENSE_NS * nn) * 1e-3;
     if (cfg->solver == RTHS_EXEC_FE_DENSE ||
         (cfg->solver == RTHS_EXEC_FE_AUTO && x->rep.dense_us < x->rep.sparse_us))
       solver = RTHS_EXEC_FE_DENSE;

@@ -112,9 +112,18 @@ rths_status rths_int_sp_prepare(rths_int_sp *it, const rths_int_config *cfg,
   it->c2 = c2;
   it->c_u2 = (kind == RTHS_INT_CR) ? 1.0 : 0.5 + g;
   memcpy(it->m, m, sizeof(double) * n);
+  for (uint32_t i = 0; i < n; ++i) it->minv[i] = (m[i] > 0.0) ? 1.0 / m[i] : 0.0;
+  it->cur = 0;
   it->phase = RTHS_INT_PH_PREPARED;
   it->magic = RTHS_INT_SP_MAGIC;
   return RTHS_OK;
+}
+
+/* 1 when every x[i] is finite: x - x is NaN for NaN and +-Inf (one pass, no branch) */
+static int all_finite(uint32_t n, const double *x) {
+  double s = 0.0;
+  for (uint32_t i = 0; i < n; ++i) s += x[i] - x[i];
+  return s == 0.0;
 }
 
 rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v0,
@@ -125,33 +134,35 @@ rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v
   if ((u0 && !rths_la_all_finite(n, u0)) || (v0 && !rths_la_all_finite(n, v0)) ||
       (Q0 && !rths_la_all_finite(n, Q0)) || (F0 && !rths_la_all_finite(n, F0)))
     return RTHS_E_NONFINITE;
-  double *p = it->p1; /* scratch until accepted */
+  const uint32_t c = 0;
+  double *p = it->b; /* scratch until accepted */
   for (uint32_t i = 0; i < n; ++i) {
-    it->F0[i] = F0 ? F0[i] : 0.0;
-    it->Q0[i] = Q0 ? Q0[i] : 0.0;
-    p[i] = it->F0[i] - it->Q0[i];
+    it->F[c][i] = F0 ? F0[i] : 0.0;
+    it->Q[c][i] = Q0 ? Q0[i] : 0.0;
+    p[i] = it->F[c][i] - it->Q[c][i];
   }
   if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
-    for (uint32_t i = 0; i < n; ++i) it->a[i] = p[i] / it->m[i];
-    if (!rths_la_all_finite(n, it->a)) return RTHS_E_INT_DIVERGED;
+    for (uint32_t i = 0; i < n; ++i) it->a[c][i] = p[i] * it->minv[i];
   } else {
     /* q0 = D^-1 p0 (P = c1 D when c2 = 0) */
     if (it->has_D) {
-      rths_la_sp_solve(&it->sym, it->D, p, it->q, it->work);
+      rths_la_sp_solve(&it->sym, it->D, p, it->q[c], it->work);
     } else {
-      rths_la_sp_solve(&it->sym, it->P, p, it->q, it->work);
-      for (uint32_t i = 0; i < n; ++i) it->q[i] *= it->c1;
+      rths_la_sp_solve(&it->sym, it->P, p, it->q[c], it->work);
+      for (uint32_t i = 0; i < n; ++i) it->q[c][i] *= it->c1;
     }
-    if (!rths_la_all_finite(n, it->q)) return RTHS_E_INT_DIVERGED;
+    if (!all_finite(n, it->q[c])) return RTHS_E_INT_DIVERGED;
     for (uint32_t i = 0; i < n; ++i) {
-      it->p[i] = p[i];
-      it->a[i] = (it->m[i] > 0.0) ? p[i] / it->m[i] : 0.0;
+      it->p[c][i] = p[i];
+      it->a[c][i] = p[i] * it->minv[i];
     }
   }
+  if (!all_finite(n, it->a[c])) return RTHS_E_INT_DIVERGED;
   for (uint32_t i = 0; i < n; ++i) {
-    it->u[i] = u0 ? u0[i] : 0.0;
-    it->v[i] = v0 ? v0[i] : 0.0;
+    it->u[c][i] = u0 ? u0[i] : 0.0;
+    it->v[c][i] = v0 ? v0[i] : 0.0;
   }
+  it->cur = c;
   it->step = 0;
   it->phase = RTHS_INT_PH_READY;
   return RTHS_OK;
@@ -161,41 +172,45 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *u_next) {
   if (!it || !u_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_READY) return RTHS_E_INT_SEQUENCE;
-  const uint32_t n = it->n;
+  const uint32_t n = it->n, c = it->cur, t = 1u - c;
   const double dt = it->cfg.dt;
-  const double *restrict u = it->u, *restrict v = it->v;
-  double *restrict u1 = it->u1, *restrict v1 = it->v1, *restrict ue = it->ue,
+  const double *restrict u = it->u[c], *restrict v = it->v[c];
+  double *restrict u1 = it->u[t], *restrict v1 = it->v[t], *restrict ue = it->ue,
                    *restrict ve = it->ve;
   if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
-    const double *restrict a = it->a;
+    const double *restrict a = it->a[c];
     const double h = 0.5 * dt * dt, cv = (1.0 - it->par.gamma) * dt;
     for (uint32_t i = 0; i < n; ++i) {
-      u1[i] = u[i] + dt * v[i] + h * a[i];
+      const double x = u[i] + dt * v[i] + h * a[i];
+      u1[i] = x;
+      u_next[i] = x;
+      ue[i] = x;
       ve[i] = v[i] + cv * a[i];
-      ue[i] = u1[i];
     }
   } else {
-    const double *restrict q = it->q;
+    const double *restrict q = it->q[c];
     const double c2 = dt * dt * it->c_u2, c1 = it->c1;
     if (it->weighting == RTHS_INT_SP_DISP) {
       for (uint32_t i = 0; i < n; ++i) {
         const double du = dt * v[i] + c2 * q[i], dv = dt * q[i];
         u1[i] = u[i] + du;
+        u_next[i] = u1[i];
         v1[i] = v[i] + dv;
         ue[i] = u[i] + c1 * du;
         ve[i] = v[i] + c1 * dv;
       }
     } else {
       for (uint32_t i = 0; i < n; ++i) {
-        u1[i] = u[i] + dt * v[i] + c2 * q[i];
-        v1[i] = v[i] + dt * q[i];
-        ue[i] = u1[i];
-        ve[i] = v1[i];
+        const double x = u[i] + dt * v[i] + c2 * q[i], w = v[i] + dt * q[i];
+        u1[i] = x;
+        u_next[i] = x;
+        v1[i] = w;
+        ue[i] = x;
+        ve[i] = w;
       }
     }
   }
-  if (!rths_la_all_finite(n, u1)) return RTHS_E_INT_DIVERGED;
-  memcpy(u_next, u1, sizeof(double) * n);
+  if (!all_finite(n, u1)) return RTHS_E_INT_DIVERGED;
   it->phase = RTHS_INT_PH_PREDICTED;
   return RTHS_OK;
 }
@@ -205,20 +220,20 @@ static rths_status correct(rths_int_sp *it, const double *Q_eval, const double *
   if (!it || !Q_eval || !F_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_PREDICTED) return RTHS_E_INT_SEQUENCE;
-  const uint32_t n = it->n;
-  if (!rths_la_all_finite(n, Q_eval) || !rths_la_all_finite(n, F_next))
-    return RTHS_E_NONFINITE;
+  const uint32_t n = it->n, c = it->cur, t = 1u - c;
+  if (!all_finite(n, Q_eval) || !all_finite(n, F_next)) return RTHS_E_NONFINITE;
   double *restrict b = it->b, *restrict y = it->y;
   if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
     for (uint32_t i = 0; i < n; ++i) b[i] = F_next[i] - Q_eval[i];
-    rths_la_sp_solve(&it->sym, it->P, b, it->a1, it->work);
+    rths_la_sp_solve(&it->sym, it->P, b, it->a[t], it->work);
     const double gdt = it->par.gamma * it->cfg.dt;
-    for (uint32_t i = 0; i < n; ++i) it->v1[i] = it->ve[i] + gdt * it->a1[i];
-    if (!rths_la_all_finite(n, it->a1) || !rths_la_all_finite(n, it->v1))
-      return RTHS_E_INT_DIVERGED;
+    double *restrict v1 = it->v[t];
+    const double *restrict a1 = it->a[t], *restrict ve = it->ve;
+    for (uint32_t i = 0; i < n; ++i) v1[i] = ve[i] + gdt * a1[i];
+    if (!all_finite(n, v1)) return RTHS_E_INT_DIVERGED;
   } else {
     const double c1 = it->c1, af = 1.0 - c1, c2 = it->c2, ic1 = 1.0 / c1;
-    const double *restrict p = it->p, *restrict F0 = it->F0, *restrict Q0 = it->Q0;
+    const double *restrict p = it->p[c], *restrict F0 = it->F[c], *restrict Q0 = it->Q[c];
     if (it->weighting == RTHS_INT_SP_DISP && at_eval)
       for (uint32_t i = 0; i < n; ++i) b[i] = F_next[i] - Q_eval[i] - p[i];
     else if (it->weighting == RTHS_INT_SP_DISP)
@@ -227,17 +242,20 @@ static rths_status correct(rths_int_sp *it, const double *Q_eval, const double *
       for (uint32_t i = 0; i < n; ++i)
         b[i] = c1 * (F_next[i] - Q_eval[i]) + af * (F0[i] - Q0[i]) - p[i];
     rths_la_sp_solve(&it->sym, it->P, b, y, it->work);
-    const double *restrict m = it->m, *restrict q = it->q;
-    double *restrict p1 = it->p1, *restrict q1 = it->q1, *restrict a1 = it->a1;
+    const double *restrict m = it->m, *restrict minv = it->minv, *restrict q = it->q[c];
+    double *restrict p1 = it->p[t], *restrict q1 = it->q[t], *restrict a1 = it->a[t];
+    double chk = 0.0;
     for (uint32_t i = 0; i < n; ++i) {
-      q1[i] = q[i] + y[i];
-      p1[i] = p[i] + (b[i] - c2 * m[i] * y[i]) * ic1;
-      a1[i] = (m[i] > 0.0) ? p1[i] / m[i] : 0.0;
+      const double qn = q[i] + y[i], pn = p[i] + (b[i] - c2 * m[i] * y[i]) * ic1;
+      q1[i] = qn;
+      p1[i] = pn;
+      a1[i] = pn * minv[i];
+      chk += (qn - qn) + (pn - pn);
     }
-    if (!rths_la_all_finite(n, q1) || !rths_la_all_finite(n, p1)) return RTHS_E_INT_DIVERGED;
+    if (chk != 0.0 || chk != chk) return RTHS_E_INT_DIVERGED;
   }
-  memcpy(it->F1, F_next, sizeof(double) * n);
-  memcpy(it->Q1, Q_eval, sizeof(double) * n);
+  memcpy(it->F[t], F_next, sizeof(double) * n);
+  memcpy(it->Q[t], Q_eval, sizeof(double) * n);
   it->phase = RTHS_INT_PH_CORRECTED;
   return RTHS_OK;
 }
@@ -255,16 +273,7 @@ rths_status rths_int_sp_commit(rths_int_sp *it) {
   if (!it) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_CORRECTED) return RTHS_E_INT_SEQUENCE;
-  const size_t bn = sizeof(double) * it->n;
-  memcpy(it->u, it->u1, bn);
-  memcpy(it->v, it->v1, bn);
-  memcpy(it->a, it->a1, bn);
-  if (it->cfg.kind != RTHS_INT_NEWMARK_EXPLICIT) {
-    memcpy(it->p, it->p1, bn);
-    memcpy(it->q, it->q1, bn);
-  }
-  memcpy(it->F0, it->F1, bn);
-  memcpy(it->Q0, it->Q1, bn);
+  it->cur = 1u - it->cur; /* the bank of step i+1 becomes the committed one */
   it->step++;
   it->phase = RTHS_INT_PH_READY;
   return RTHS_OK;
@@ -272,9 +281,9 @@ rths_status rths_int_sp_commit(rths_int_sp *it) {
 
 /* ---- accessors --------------------------------------------------------------------- */
 
-const double *rths_int_sp_u(const rths_int_sp *it) { return prepared(it) ? it->u : NULL; }
-const double *rths_int_sp_v(const rths_int_sp *it) { return prepared(it) ? it->v : NULL; }
-const double *rths_int_sp_a(const rths_int_sp *it) { return prepared(it) ? it->a : NULL; }
+const double *rths_int_sp_u(const rths_int_sp *it) { return prepared(it) ? it->u[it->cur] : NULL; }
+const double *rths_int_sp_v(const rths_int_sp *it) { return prepared(it) ? it->v[it->cur] : NULL; }
+const double *rths_int_sp_a(const rths_int_sp *it) { return prepared(it) ? it->a[it->cur] : NULL; }
 const double *rths_int_sp_u_eval(const rths_int_sp *it) {
   return (prepared(it) && (it->phase == RTHS_INT_PH_PREDICTED || it->phase == RTHS_INT_PH_CORRECTED))
              ? it->ue
@@ -287,9 +296,9 @@ const double *rths_int_sp_v_eval(const rths_int_sp *it) {
 }
 const double *rths_int_sp_v_next(const rths_int_sp *it) {
   if (!prepared(it)) return NULL;
-  if (it->phase == RTHS_INT_PH_CORRECTED) return it->v1;
+  if (it->phase == RTHS_INT_PH_CORRECTED) return it->v[1u - it->cur];
   if (it->phase == RTHS_INT_PH_PREDICTED && it->cfg.kind != RTHS_INT_NEWMARK_EXPLICIT)
-    return it->v1;
+    return it->v[1u - it->cur];
   return NULL;
 }
 uint64_t rths_int_sp_step(const rths_int_sp *it) { return prepared(it) ? it->step : 0; }

@@ -177,20 +177,28 @@ rths_status rths_la_csr_check(const rths_la_csr *A, int sym) {
 
 /* ---- per-step product ---------------------------------------------------------------- */
 
+#if defined(__FMA__)
+#define FMA(a, b, c) __builtin_fma((a), (b), (c)) /* one vfmadd instruction */
+#else
+#define FMA(a, b, c) ((a) * (b) + (c))
+#endif
+
 void rths_la_csr_gemv(const rths_la_csr *A, const double *restrict x, double *restrict y,
                       int acc) {
   const uint32_t n = A->n;
   const uint32_t *restrict ptr = A->ptr, *restrict ind = A->ind;
   const double *restrict val = A->val;
   for (uint32_t i = 0; i < n; ++i) {
-    double s0 = 0.0, s1 = 0.0;
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     uint32_t p = ptr[i];
     const uint32_t e = ptr[i + 1];
-    for (; p + 1 < e; p += 2) {
-      s0 += val[p] * x[ind[p]];
-      s1 += val[p + 1] * x[ind[p + 1]];
+    for (; p + 4 <= e; p += 4) {
+      s0 = FMA(val[p], x[ind[p]], s0);
+      s1 = FMA(val[p + 1], x[ind[p + 1]], s1);
+      s2 = FMA(val[p + 2], x[ind[p + 2]], s2);
+      s3 = FMA(val[p + 3], x[ind[p + 3]], s3);
     }
-    if (p < e) s0 += val[p] * x[ind[p]];
-    y[i] = (acc ? y[i] : 0.0) + (s0 + s1);
+    for (; p < e; ++p) s0 = FMA(val[p], x[ind[p]], s0);
+    y[i] = (acc ? y[i] : 0.0) + ((s0 + s1) + (s2 + s3));
   }
 }

@@ -8,6 +8,7 @@
  * block value twice (forward and backward, 8 B each), every row index twice (4 B), and
  * pays a fixed overhead per supernode (loop set-up, the gather/scatter start):
  *   cost = 16 n_val + 8 n_rows + SN_OVERHEAD_B ns     (bytes-equivalent)
+ * with the rows below each block padded to a multiple of RTHS_SP_PAD.
  * SN_OVERHEAD_B was calibrated with tests/bench/bench_fe.c (docs/fe.md). */
 #include <math.h>
 #include <string.h>
@@ -20,11 +21,19 @@
 /* relaxed amalgamation (CHOLMOD's defaults): merge a child supernode into its parent
  * when the merged block has <= NRELAX0 columns, or <= NRELAX1 columns and a zero
  * fraction below ZRELAX1, or <= NRELAX2 and below ZRELAX2, or any size below ZRELAX3 */
+#ifndef NRELAX0
 #define NRELAX0 4u
+#endif
+#ifndef NRELAX1
 #define NRELAX1 16u
+#endif
 #define NRELAX2 48u
+#ifndef ZRELAX1
 #define ZRELAX1 0.8
+#endif
+#ifndef ZRELAX2
 #define ZRELAX2 0.1
+#endif
 #define ZRELAX3 0.05
 
 /* ---- static scratch ------------------------------------------------------------------ */
@@ -169,7 +178,8 @@ static uint32_t symbolic_partition(const rths_la_csr *A, uint32_t n, uint64_t *n
   uint64_t nv = 0, nrw = 0, na = 0;
   for (uint32_t J = 0; J < ns; ++J) {
     const uint64_t nc = s_snf[J + 1] - s_snf[J];
-    const uint64_t nr = (uint64_t)s_cc[s_snf[J + 1] - 1] - 1u;
+    const uint64_t nr0 = (uint64_t)s_cc[s_snf[J + 1] - 1] - 1u;
+    const uint64_t nr = (nr0 + RTHS_SP_PAD - 1) / RTHS_SP_PAD * RTHS_SP_PAD;
     nv += nc * (nc + 1) / 2 + nc * nr;
     nrw += nr;
     na += (nc + nr) * nc;
@@ -291,7 +301,7 @@ rths_status rths_la_sp_analyze(rths_la_sp_sym *sym, const rths_la_csr *A, uint32
       }
     }
     for (int32_t C = s_head[J]; C != -1; C = s_next[C]) {
-      for (uint32_t p = sym->sn_row[C]; p < sym->sn_row[C + 1]; ++p) {
+      for (uint32_t p = sym->sn_row[C]; p < sym->sn_row[C] + sym->sn_nr[C]; ++p) {
         const uint32_t i = rows[p];
         if (i >= l && s_mark[i] != (int32_t)J) {
           s_mark[i] = (int32_t)J;
@@ -300,6 +310,8 @@ rths_status rths_la_sp_analyze(rths_la_sp_sym *sym, const rths_la_csr *A, uint32
       }
     }
     sort_u(rows + r0, off - r0);
+    sym->sn_nr[J] = off - r0;
+    while ((off - r0) % RTHS_SP_PAD) rows[off++] = n; /* dummy row: zero values */
     sym->sn_first[J] = f;
     sym->sn_row[J] = r0;
     sym->sn_row[J + 1] = off;
@@ -346,7 +358,7 @@ rths_status rths_la_sp_factor(const rths_la_sp_sym *sym, const rths_la_csr *A, d
   for (uint32_t J = 0; J < ns; ++J) {
     const uint32_t f = sym->sn_first[J], l = sym->sn_first[J + 1], nc = l - f;
     const uint32_t *rw = sym->rows + sym->sn_row[J];
-    const uint32_t nr = sym->sn_row[J + 1] - sym->sn_row[J], nt = nc + nr;
+    const uint32_t nr = sym->sn_nr[J], nt = nc + (sym->sn_row[J + 1] - sym->sn_row[J]);
     double *B = val + sym->sn_val[J];
     memset(B, 0, sizeof(double) * (size_t)nt * nc);
     for (uint32_t i = 0; i < nc; ++i) {
@@ -373,7 +385,7 @@ rths_status rths_la_sp_factor(const rths_la_sp_sym *sym, const rths_la_csr *A, d
       const int32_t Knext = s_next[K];
       const uint32_t fK = sym->sn_first[K], ncK = sym->sn_first[K + 1] - fK;
       const uint32_t *rwK = sym->rows + sym->sn_row[K];
-      const uint32_t nrK = sym->sn_row[K + 1] - sym->sn_row[K], ntK = ncK + nrK;
+      const uint32_t nrK = sym->sn_nr[K], ntK = ncK + (sym->sn_row[K + 1] - sym->sn_row[K]);
       const double *BK = val + sym->sn_val[K];
       const uint32_t p0 = s_pos[K];
       uint32_t p1 = p0;

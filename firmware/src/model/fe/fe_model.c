@@ -785,8 +785,7 @@ rths_status rths_fe_internal_force(rths_fe_model *m, const double *u, const doub
     for (int k = 0; k < 6; ++k)
       if (eq[k] >= 0) Q[eq[k]] += fe[k];
   }
-  if (!rths_la_all_finite(n, Q)) return RTHS_E_NONFINITE;
-  return RTHS_OK;
+  return RTHS_OK; /* (finiteness of Q: checked by the integrator's correct) */
 }
 
 void rths_fe_commit(rths_fe_model *m) {

@@ -1,0 +1,309 @@
+/* bench_fe.c -- the FE frame substructure on one core: time and memory per integration
+ * step (KR-alpha rho 0.8, OpenSees' displacement-weighted form, the sparse one-solve
+ * path) for 2D elastic frames with nonlinear Steel01 zeroLength hinges
+ * (tests/firmware/support/fe_frame.c), the largest frame whose p99 step fits in 50 % of
+ * the 1024 Hz period, a kernel breakdown, the dense/sparse crossover that calibrates the
+ * automatic choice, and docs/bench/fe.json (path in argv[1] or RTHS_FE_JSON; the
+ * OpenSees figures are added by tests/bench/bench_fe_opensees.py).
+ *
+ * A step = rths_exec_fe_predict + rths_exec_fe_correct (the element loop, the sparse
+ * products, one forward + backward supernodal solve, commit) + the recorders.  Timing:
+ * CLOCK_MONOTONIC around each step, after 200 warm-up steps; median and p99 of the rest.
+ * The machine is shared and virtual: medians move ~1.5-2x between runs; p99 is the
+ * noisiest figure.  Markdown on stdout. */
+#define _GNU_SOURCE
+#include <math.h>
+#include <sched.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fe_frame.h"
+#include "rths/exec_fe.h"
+#include "rths/fe_model.h"
+
+static rths_fe_desc D;
+static rths_fe_model M;
+static rths_int_sp SP;
+static rths_integrator DN;
+static rths_exec_fe X;
+
+#define PERIOD_US (1e6 / 1024.0)
+#define BUDGET_US (0.5 * PERIOD_US)
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_d(const void *a, const void *b) {
+  const double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+typedef struct {
+  uint32_t stories, bays, hinge_floors, hinges, n;
+  double prep_s, med_us, p99_us, max_us, min_us;
+  double mb_step;    /* factor + matrices read per step, MB */
+  double bytes_dof;  /* memory in use per DOF, B */
+  uint64_t factor;
+  uint32_t ns;
+  double peak;       /* roof displacement peak, m (sanity) */
+} result;
+
+/* memory the model and the integrator use for this frame (not the capacities) */
+static double bytes_in_use(void) {
+  const rths_la_sp_sym *sym = rths_int_sp_symbolic(&SP);
+  const double n = M.n_eq;
+  double b = 2.0 * 8.0 * (double)sym->n_alloc + 4.0 * (double)sym->n_rows; /* P and D factors */
+  b += 12.0 * (double)(sym->n + 1) * 3.0;                                    /* symbolic */
+  b += 12.0 * (double)(M.K_lin_r.nnz + M.K_lin_n.nnz + M.K_nl_r.nnz);
+  b += 8.0 * 20.0 * n;                                                        /* vectors */
+  b += (double)M.n_nl * (2.0 * sizeof(rths_fe_elem_state) + sizeof(rths_fe_elem) + 96.0);
+  b += 2.0 * sizeof(rths_mat_state) * (double)M.n_slots;
+  return b;
+}
+
+static int run_frame(uint32_t stories, uint32_t bays, uint32_t hinge_floors, uint32_t steps,
+                     result *r) {
+  memset(r, 0, sizeof *r);
+  r->stories = stories;
+  r->bays = bays;
+  r->hinge_floors = hinge_floors;
+  r->hinges = fe_frame_build(&D, stories, bays, hinge_floors);
+  rths_fe_error err;
+  const double t0 = now();
+  rths_status s = rths_fe_prepare(&M, &D, &err);
+  if (s != RTHS_OK) {
+    fprintf(stderr, "bench_fe: prepare %ux%u: %s (%s [%d])\n", stories, bays, rths_status_str(s),
+            err.field ? err.field : "", err.index);
+    return -1;
+  }
+  rths_exec_fe_config c;
+  memset(&c, 0, sizeof c);
+  c.kind = RTHS_INT_KR_ALPHA;
+  c.dt = 1.0 / 1024.0;
+  c.rho_inf = 0.8;
+  c.weighting = RTHS_INT_SP_DISP;
+  c.solver = RTHS_EXEC_FE_SPARSE;
+  s = rths_exec_fe_prepare(&X, &M, &SP, NULL, &c, NULL);
+  if (s != RTHS_OK) {
+    fprintf(stderr, "bench_fe: integrator %ux%u: %s\n", stories, bays, rths_status_str(s));
+    return -1;
+  }
+  r->prep_s = now() - t0;
+  r->n = M.n_eq;
+  const rths_la_sp_sym *sym = rths_int_sp_symbolic(&SP);
+  r->factor = sym->n_val;
+  r->ns = sym->ns;
+  r->mb_step = (double)(rths_int_sp_step_bytes(&SP) +
+                        12.0 * (M.K_lin_r.nnz + M.K_lin_n.nnz + M.K_nl_r.nnz)) / 1e6;
+  r->bytes_dof = bytes_in_use() / (double)M.n_eq;
+  static double t[20000];
+  double d[RTHS_MAX_ACT], f[RTHS_MAX_ACT] = {0}, rec[RTHS_FE_MAX_RECORDERS];
+  if (rths_exec_fe_start(&X, f) != RTHS_OK) return -1;
+  const uint32_t warm = 200;
+  for (uint32_t k = 0; k < warm + steps; ++k) {
+    const double a = now();
+    if (rths_exec_fe_predict(&X, d) != RTHS_OK || rths_exec_fe_correct(&X, f) != RTHS_OK) {
+      fprintf(stderr, "bench_fe: step %u failed\n", k);
+      return -1;
+    }
+    rths_exec_fe_record(&X, rec);
+    const double b = now();
+    if (k >= warm) t[k - warm] = (b - a) * 1e6;
+    r->peak = fmax(r->peak, fabs(rec[0]));
+  }
+  qsort(t, steps, sizeof(double), cmp_d);
+  r->min_us = t[0];
+  r->med_us = t[steps / 2];
+  r->p99_us = t[(uint32_t)(0.99 * steps)];
+  r->max_us = t[steps - 1];
+  return 0;
+}
+
+/* frame shape for a target DOF count: stories = 0.65 bays (the 40 x 60 frame of
+ * ALGORITHMS.md 2.6), hinges on the lowest floors, at least min_hinges of them */
+static void shape(uint32_t target, uint32_t min_hinges, uint32_t *S, uint32_t *B, uint32_t *hf) {
+  uint32_t best_b = 2;
+  for (uint32_t b = 2; b < 400; ++b) {
+    const uint32_t s = (uint32_t)fmax(1.0, floor(0.65 * b + 0.5));
+    const uint32_t h = (min_hinges + 2 * b - 1) / (2 * b);
+    if (fe_frame_ndof(s, b, h) > target) break;
+    best_b = b;
+  }
+  *B = best_b;
+  *S = (uint32_t)fmax(1.0, floor(0.65 * best_b + 0.5));
+  *hf = (min_hinges + 2 * best_b - 1) / (2 * best_b);
+  if (*hf > *S) *hf = *S;
+}
+
+static void print_row(const result *r) {
+  printf("| %u | %ux%u | %u | %llu | %u | %.2f | %.1f | %.1f | %.1f | %.0f | %.2f | %.1f |\n", r->n,
+         r->stories, r->bays, r->hinges, (unsigned long long)r->factor, r->ns, r->mb_step,
+         r->med_us, r->p99_us, r->min_us, r->bytes_dof, r->prep_s, r->peak * 1e3);
+}
+
+/* ---- dense / sparse crossover ------------------------------------------------------------- */
+static double step_us(uint32_t solver, uint32_t steps) {
+  rths_exec_fe_config c;
+  memset(&c, 0, sizeof c);
+  c.kind = RTHS_INT_KR_ALPHA;
+  c.dt = 1.0 / 1024.0;
+  c.rho_inf = 0.8;
+  c.weighting = RTHS_INT_SP_FORCE;
+  c.solver = solver;
+  if (rths_exec_fe_prepare(&X, &M, &SP, &DN, &c, NULL) != RTHS_OK) return -1.0;
+  static double t[4000];
+  double d[RTHS_MAX_ACT], f[RTHS_MAX_ACT] = {0};
+  if (rths_exec_fe_start(&X, f) != RTHS_OK) return -1.0;
+  for (uint32_t k = 0; k < 100 + steps; ++k) {
+    const double a = now();
+    if (rths_exec_fe_predict(&X, d) != RTHS_OK || rths_exec_fe_correct(&X, f) != RTHS_OK) return -1;
+    if (k >= 100) t[k - 100] = (now() - a) * 1e6;
+  }
+  qsort(t, steps, sizeof(double), cmp_d);
+  return t[steps / 2];
+}
+
+int main(int argc, char **argv) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(0, &set);
+  const int pinned = sched_setaffinity(0, sizeof set, &set) == 0;
+  const char *json = argc > 1 ? argv[1] : getenv("RTHS_FE_JSON");
+  printf("## FE frame substructure (sparse one-solve KR-alpha, issue 14)\n\n");
+  printf("2D elastic frames (elasticBeamColumn, Linear) with Steel01 zeroLength hinges at both ends of "
+         "the beams of the lowest floors (tests/firmware/support/fe_frame.c), KR-alpha rho 0.8, "
+         "dt = 1/1024 s, OpenSees' displacement-weighted form, elements committed at u_alpha. "
+         "One core%s; %s. Median / p99 / min of 3000 steps after 200 warm-up steps.\n\n",
+         pinned ? " (pinned to CPU 0)" : "",
+         "shared virtual machine: medians move ~1.5-2x between runs, p99 more");
+  printf("| DOF | frame | hinges | factor entries | supernodes | MB/step | median us | p99 us | min us | B/DOF | prepare s | roof peak mm |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  const uint32_t sizes[5] = {1000, 2000, 4000, 7000, 10000};
+  result rs[5];
+  for (int k = 0; k < 5; ++k) {
+    uint32_t S, B, hf;
+    shape(sizes[k], sizes[k] / 7, &S, &B, &hf);
+    if (run_frame(S, B, hf, 3000, &rs[k]) != 0) return 1;
+    print_row(&rs[k]);
+  }
+  /* the largest frame with >= 1000 hinges whose p99 fits in 50 % of the 1024 Hz period */
+  uint32_t lo = 4000, hi = 16000;
+  result best;
+  memset(&best, 0, sizeof best);
+  int have = 0;
+  while (hi - lo > 250) {
+    const uint32_t mid = (lo + hi) / 2;
+    uint32_t S, B, hf;
+    shape(mid, 1000, &S, &B, &hf);
+    result r;
+    if (run_frame(S, B, hf, 3000, &r) != 0) {
+      hi = mid;
+      continue;
+    }
+    if (r.p99_us <= BUDGET_US) {
+      lo = mid;
+      best = r;
+      have = 1;
+    } else {
+      hi = mid;
+    }
+  }
+  printf("\nSearch (frames with >= 1000 hinges, p99 <= %.1f us):\n\n", BUDGET_US);
+  if (have) {
+    print_row(&best);
+    printf("\nLargest FE model at 1024 Hz within 50 %% of the period: %u DOF (p99 %.1f us, median %.1f us, "
+           "%u hinges, %ux%u frame)\n", best.n, best.p99_us, best.med_us, best.hinges, best.stories,
+           best.bays);
+  } else {
+    printf("\nLargest FE model at 1024 Hz within 50 %% of the period: none >= 4000 DOF in this run\n");
+  }
+  /* kernel breakdown at ~7000 DOF */
+  {
+    uint32_t S, B, hf;
+    shape(7000, 1000, &S, &B, &hf);
+    result r;
+    if (run_frame(S, B, hf, 500, &r) == 0) {
+      static double u[RTHS_SP_MAX_N], v[RTHS_SP_MAX_N], Q[RTHS_SP_MAX_N], w[2 * RTHS_SP_MAX_N + 8];
+      for (uint32_t i = 0; i < M.n_eq; ++i) {
+        u[i] = 1e-3 * sin(0.01 * i);
+        v[i] = 1e-2 * cos(0.02 * i);
+      }
+      static double ts[3][1000];
+      for (int k = 0; k < 1000; ++k) {
+        double a = now();
+        rths_la_sp_solve(rths_int_sp_symbolic(&SP), SP.P, u, Q, w);
+        ts[0][k] = (now() - a) * 1e6;
+        const rths_la_csr K = rths_fe_K_lin(&M, 1);
+        a = now();
+        rths_la_csr_gemv(&K, u, Q, 0);
+        ts[1][k] = (now() - a) * 1e6;
+        a = now();
+        if (rths_fe_internal_force(&M, u, v, 1.0 / 1024, 1, Q) != RTHS_OK) break;
+        ts[2][k] = (now() - a) * 1e6;
+      }
+      for (int q = 0; q < 3; ++q) qsort(ts[q], 1000, sizeof(double), cmp_d);
+      printf("\nKernels at %u DOF (%u hinges), median of 1000: forward + backward solve %.1f us; "
+             "K_lin product %.1f us (%u entries); internal force (products + %u looped elements) %.1f us; "
+             "whole step %.1f us\n", r.n, r.hinges, ts[0][500], ts[1][500], M.K_lin_r.nnz, M.n_nl,
+             ts[2][500], r.med_us);
+    }
+  }
+  /* dense / sparse crossover (calibrates rths_exec_fe's cost model) */
+  printf("\nDense vs sparse (force weighting, same frame, hinges on every floor), median us per step:\n\n");
+  printf("| DOF | dense | sparse | predicted dense | predicted sparse | auto picks |\n|---|---|---|---|---|---|\n");
+  const uint32_t small[][2] = {{2, 2}, {4, 3}, {6, 4}, {8, 5}, {10, 6}};
+  for (size_t k = 0; k < sizeof small / sizeof small[0]; ++k) {
+    fe_frame_build(&D, small[k][0], small[k][1], small[k][0]);
+    rths_fe_error err;
+    if (rths_fe_prepare(&M, &D, &err) != RTHS_OK || M.n_eq > RTHS_MAX_DOF) continue;
+    const double td = step_us(RTHS_EXEC_FE_DENSE, 2000), tsp = step_us(RTHS_EXEC_FE_SPARSE, 2000);
+    rths_exec_fe_config c;
+    memset(&c, 0, sizeof c);
+    c.kind = RTHS_INT_KR_ALPHA;
+    c.dt = 1.0 / 1024.0;
+    c.rho_inf = 0.8;
+    if (rths_exec_fe_prepare(&X, &M, &SP, &DN, &c, NULL) != RTHS_OK) continue;
+    printf("| %u | %.2f | %.2f | %.2f | %.2f | %s |\n", M.n_eq, td, tsp, X.rep.dense_us,
+           X.rep.sparse_us, X.rep.solver == RTHS_EXEC_FE_DENSE ? "dense" : "sparse");
+  }
+  if (json) {
+    FILE *fj = fopen(json, "w");
+    if (fj) {
+      char commit[64] = "unknown";
+      FILE *p = popen("git rev-parse --short HEAD 2>/dev/null", "r");
+      if (p) {
+        if (fgets(commit, sizeof commit, p)) commit[strcspn(commit, "\n")] = 0;
+        pclose(p);
+      }
+      char cpu[128] = "unknown";
+      p = popen("lscpu | sed -n 's/^Model name: *//p' | head -1", "r");
+      if (p) {
+        if (fgets(cpu, sizeof cpu, p)) cpu[strcspn(cpu, "\n")] = 0;
+        pclose(p);
+      }
+      fprintf(fj, "{\n  \"commit\": \"%s\",\n  \"machine\": \"%s, 1 core\",\n", commit, cpu);
+      fprintf(fj, "  \"largest_dof_1024hz\": %u,\n  \"p99_us\": %.1f,\n", have ? best.n : 0,
+              have ? best.p99_us : 0.0);
+      fprintf(fj, "  \"largest_median_us\": %.1f,\n  \"largest_hinges\": %u,\n  \"budget_us\": %.1f,\n",
+              have ? best.med_us : 0.0, have ? best.hinges : 0, BUDGET_US);
+      fprintf(fj, "  \"sizes\": [\n");
+      for (int k = 0; k < 5; ++k)
+        fprintf(fj,
+                "    {\"target_dof\": %u, \"dof\": %u, \"frame\": \"%ux%u\", \"hinges\": %u, "
+                "\"median_us\": %.1f, \"p99_us\": %.1f, \"min_us\": %.1f, \"mb_per_step\": %.2f, "
+                "\"bytes_per_dof\": %.0f, \"factor_entries\": %llu}%s\n",
+                sizes[k], rs[k].n, rs[k].stories, rs[k].bays, rs[k].hinges, rs[k].med_us,
+                rs[k].p99_us, rs[k].min_us, rs[k].mb_step, rs[k].bytes_dof,
+                (unsigned long long)rs[k].factor, k < 4 ? "," : "");
+      fprintf(fj, "  ]\n}\n");
+      fclose(fj);
+      printf("\n(wrote %s)\n", json);
+    }
+  }
+  return 0;
+}
