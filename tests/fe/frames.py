@@ -193,3 +193,71 @@ def frame(stories=3, bays=2, h=3.5, L=6.0, m_node=2.0e4, J=50.0, col="elastic", 
 def base_shear(rec, names):
     idx = [k for k, n in enumerate(names) if n.startswith("base_rx")]
     return rec[:, idx].sum(axis=1)
+
+
+def bench_frame(stories, bays, hinge_floors):
+    """The frame of tests/firmware/support/fe_frame.c (bench_fe.c) as an FE description:
+    elastic columns and beams, Steel01 zeroLength hinges at both beam ends of the lowest
+    `hinge_floors` floors, the same masses, damping and synthetic ground motion."""
+    h, L, Ib = 3.5, 6.0, 3.5e-4
+    fe = {"nodes": [], "fix": [], "mass": [], "equal_dof": [], "materials": [], "elements": [],
+          "time_series": [], "excitation": [], "recorders": []}
+    tag = lambda fl, ln: fl * (bays + 1) + ln + 1
+    for fl in range(stories + 1):
+        for ln in range(bays + 1):
+            fe["nodes"].append([tag(fl, ln), ln * L, fl * h])
+            if fl == 0:
+                fe["fix"].append([tag(fl, ln), 1, 1, 1])
+            else:
+                fe["mass"].append([tag(fl, ln), 2e4, 2e4, 50.0])
+    fe["materials"].append({"tag": 1, "type": "Steel01",
+                            "params": [0.6 * 345e6 * Ib / 0.2, 20.0 * 6.0 * 200e9 * Ib / L, 0.02]})
+    et = 1
+    for fl in range(1, stories + 1):
+        for ln in range(bays + 1):
+            fe["elements"].append({"tag": et, "type": "elasticBeamColumn",
+                                   "nodes": [tag(fl - 1, ln), tag(fl, ln)], "A": 1.5e-2,
+                                   "E": 200e9, "Iz": 5e-4, "transf": "Linear"})
+            et += 1
+    hn_tag = 100000
+    for fl in range(1, stories + 1):
+        for b in range(bays):
+            i, j = tag(fl, b), tag(fl, b + 1)
+            if fl <= hinge_floors:
+                hs = []
+                for cn in (i, j):
+                    hn_tag += 1
+                    x, y = (b + (cn == j)) * L, fl * h
+                    fe["nodes"].append([hn_tag, x, y])
+                    fe["mass"].append([hn_tag, 0.0, 0.0, 5.0])
+                    fe["equal_dof"].append([cn, hn_tag, [1, 2]])
+                    fe["elements"].append({"tag": et, "type": "zeroLength", "nodes": [cn, hn_tag],
+                                           "materials": [1], "dirs": [3]})
+                    et += 1
+                    hs.append(hn_tag)
+                i, j = hs
+            fe["elements"].append({"tag": et, "type": "elasticBeamColumn", "nodes": [i, j],
+                                   "A": 1.0e-2, "E": 200e9, "Iz": Ib, "transf": "Linear"})
+            et += 1
+    t = 0.005 * np.arange(4000)
+    ag = 4.0 * np.sin(2 * np.pi * 0.9 * t) * np.exp(-0.1 * t) + 1.5 * np.sin(2 * np.pi * 3.3 * t)
+    fe["time_series"].append({"tag": 1, "type": "Path", "dt": 0.005, "values": list(ag) + [0.0, 0.0]})
+    fe["excitation"].append({"tag": 1, "direction": 1, "series": 1})
+    fe["damping"] = {"alpha_m": 0.2, "beta_k_init": 2e-3}
+    fe["recorders"].append({"channel": "roof_ux", "kind": "node_disp", "node": tag(stories, 0), "dof": 1})
+    return fe
+
+
+def bench_shape(target, min_hinges):
+    """(stories, bays, hinge_floors) of bench_fe.c's shape()."""
+    def ndof(s, b, hf):
+        return 3 * s * (b + 1) + 2 * b * min(hf, s)
+    best = 2
+    for b in range(2, 400):
+        s = max(1, int(np.floor(0.65 * b + 0.5)))
+        hf = -(-min_hinges // (2 * b))
+        if ndof(s, b, hf) > target:
+            break
+        best = b
+    s = max(1, int(np.floor(0.65 * best + 0.5)))
+    return s, best, min(-(-min_hinges // (2 * best)), s)

@@ -22,6 +22,8 @@ tmp=$(mktemp)
   echo "Shared virtual machine: absolute times vary run to run; compare ratios within this file."
   echo
 } > "$tmp"
+mkdir -p docs/bench
+export RTHS_FE_JSON=docs/bench/fe.json  # bench_fe writes it, bench_fe_opensees.py adds OpenSees
 for b in build/bench/bench_*; do
   [ -x "$b" ] || continue
   echo "bench: $b" >&2
