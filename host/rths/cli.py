@@ -754,6 +754,8 @@ def build_parser():
     add_key_commands(sub)
     from .sweep_cli import add_sweep_command
     add_sweep_command(sub)
+    from .opensees_cli import add_import_command  # `rths import-opensees` (docs/fe.md)
+    add_import_command(sub)
     _add_run_parsers(sub)
     return p
 

@@ -38,7 +38,7 @@ int fe_actuator(int n_terms, const int *node, const int *comp, const double *w, 
                 double c_est, double scale);
 void fe_order(int order);
 int fe_prepare(int kind, double dt, double rho, double gamma, int weighting, int commit,
-               int solver);
+               int solver, int start);
 const char *fe_err_field(void);
 int fe_err_index(void);
 const char *fe_err_why(void);
@@ -223,7 +223,7 @@ int fe_actuator(int n_terms, const int *node, const int *comp, const double *w, 
 void fe_order(int order) { D.order = (uint32_t)order; }
 
 int fe_prepare(int kind, double dt, double rho, double gamma, int weighting, int commit,
-               int solver) {
+               int solver, int start) {
   rths_status s = rths_fe_prepare(&M, &D, &E);
   if (s != RTHS_OK) return (int)s;
   rths_exec_fe_config c;
@@ -235,6 +235,7 @@ int fe_prepare(int kind, double dt, double rho, double gamma, int weighting, int
   c.weighting = (uint32_t)weighting;
   c.commit = (uint32_t)commit;
   c.solver = (uint32_t)solver;
+  c.start = (uint32_t)start;
   bad_eq = UINT32_MAX;
   s = rths_exec_fe_prepare(&X, &M, &SP, &DN, &c, &bad_eq);
   if (s != RTHS_OK) {

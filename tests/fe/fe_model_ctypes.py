@@ -32,6 +32,7 @@ WEIGHTING = {"force": 0, "displacement": 1}
 COMMIT = {"alpha": 0, "end": 1}
 SOLVER = {"auto": 0, "dense": 1, "sparse": 2}
 ORDER = {"auto": 0, "natural": 1, "rcm": 2, "nd": 3}
+START = {"equilibrium": 0, "zero_accel": 1}
 
 
 class FeError(RuntimeError):
@@ -69,7 +70,7 @@ def lib():
         "fe_recorder": ([i, i, i, i], i),
         "fe_actuator": ([i, ip, ip, dp, d, d, d], i),
         "fe_order": ([i], None),
-        "fe_prepare": ([i, d, d, d, i, i, i], i),
+        "fe_prepare": ([i, d, d, d, i, i, i, i], i),
         "fe_err_field": ([], C.c_char_p),
         "fe_err_index": ([], i),
         "fe_err_why": ([], C.c_char_p),
@@ -212,10 +213,14 @@ class FeModel:
             float(e.get("tolerance", 0.0))), "element")
 
     def prepare(self, kind="KR", dt=0.01, rho=1.0, gamma=0.5, weighting="force", commit="alpha",
-                solver="auto"):
+                solver="auto", start=None):
+        """start: 'equilibrium' (default) or 'zero_accel' (OpenSees without setNodeAccel);
+        None = the description's fe.solver.start."""
         L = lib()
+        if start is None:
+            start = self.fe.get("solver", {}).get("start", "equilibrium")
         code = L.fe_prepare(KIND[kind], float(dt), float(rho), float(gamma), WEIGHTING[weighting],
-                            COMMIT[commit], SOLVER[solver])
+                            COMMIT[commit], SOLVER[solver], START[start])
         if code != 0:
             field = L.fe_err_field().decode()
             idx = L.fe_err_index()

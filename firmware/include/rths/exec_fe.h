@@ -44,6 +44,12 @@ typedef enum {
   RTHS_EXEC_FE_COMMIT_END = 1    /* -updateElemDisp */
 } rths_exec_fe_commit_mode;
 
+typedef enum {
+  RTHS_EXEC_FE_START_EQUILIBRIUM = 0, /* a0 = M^-1 (F0 - Q0): the physical start (default) */
+  RTHS_EXEC_FE_START_ZERO_ACCEL = 1   /* a0 = 0: OpenSees KRAlphaExplicit without
+                                         setNodeAccel, to reproduce such a script; DISP only */
+} rths_exec_fe_start_mode;
+
 typedef struct {
   rths_int_kind kind;  /* CR, KR_ALPHA, MKR_ALPHA, NEWMARK_EXPLICIT */
   double dt;           /* integration step, s */
@@ -52,6 +58,7 @@ typedef struct {
   uint32_t weighting;  /* rths_int_sp_weighting (DISP: KR / MKR only) */
   uint32_t commit;     /* rths_exec_fe_commit_mode (DISP only) */
   uint32_t solver;     /* rths_exec_fe_solver */
+  uint32_t start;      /* rths_exec_fe_start_mode */
 } rths_exec_fe_config;
 
 /* Why the solver was chosen (constant strings, docs/fe.md). */
@@ -87,8 +94,9 @@ RTHS_MUST_CHECK rths_status rths_exec_fe_prepare(rths_exec_fe *x, rths_fe_model 
                                                 const rths_exec_fe_config *cfg,
                                                 uint32_t *bad_eq);
 
-/* Start at rest from equilibrium with the measured forces f0 (N, n_act; NULL = 0):
- * element states virgin, Q0 = s f0 w, F0 = F(0). */
+/* Start at rest with the measured forces f0 (N, n_act; NULL = 0): element states virgin,
+ * Q0 = s f0 w, F0 = F(0); from equilibrium (a0 = M^-1 (F0 - Q0)) or, with
+ * RTHS_EXEC_FE_START_ZERO_ACCEL, from a0 = 0. */
 RTHS_MUST_CHECK rths_status rths_exec_fe_start(rths_exec_fe *x, const double *f0);
 
 /* u_{i+1} and the actuator targets d_act (m, n_act entries; may be NULL). */

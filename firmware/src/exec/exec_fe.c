@@ -37,7 +37,11 @@ rths_status rths_exec_fe_prepare(rths_exec_fe *x, rths_fe_model *fe, rths_int_sp
   if (!x || !fe || !sp || !cfg) return RTHS_E_NULL;
   if (!fe->prepared) return RTHS_E_EXEC_NO_CONFIG;
   if (cfg->weighting > RTHS_INT_SP_DISP || cfg->commit > RTHS_EXEC_FE_COMMIT_END ||
-      cfg->solver > RTHS_EXEC_FE_SPARSE)
+      cfg->solver > RTHS_EXEC_FE_SPARSE || cfg->start > RTHS_EXEC_FE_START_ZERO_ACCEL)
+    return RTHS_E_RANGE;
+  /* the zero-acceleration start is OpenSees' (displacement-weighted) form only: the force
+   * weighting would carry the fake Q0 = F0 into its first step */
+  if (cfg->start == RTHS_EXEC_FE_START_ZERO_ACCEL && cfg->weighting != RTHS_INT_SP_DISP)
     return RTHS_E_RANGE;
   const rths_int_kind k = cfg->kind;
   if (k != RTHS_INT_CR && k != RTHS_INT_KR_ALPHA && k != RTHS_INT_MKR_ALPHA &&
@@ -124,6 +128,8 @@ rths_status rths_exec_fe_start(rths_exec_fe *x, const double *f0) {
   if (f0) rths_fe_act_force(x->fe, f0, x->Q);
   for (uint32_t k = 0; k < x->n_act; ++k) x->f_prev[k] = f0 ? f0[k] : 0.0;
   rths_fe_load(x->fe, 0.0, x->F);
+  if (x->cfg.start == RTHS_EXEC_FE_START_ZERO_ACCEL) /* p0 = F0 - Q0 = 0 */
+    for (uint32_t i = 0; i < n; ++i) x->Q[i] = x->F[i];
   rths_status s;
   if (use_dense(x))
     s = rths_int_start(x->dn, NULL, NULL, x->Q, x->F);
