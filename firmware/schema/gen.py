@@ -44,6 +44,11 @@ CODES = {  # status codes a schema may name (firmware/include/rths/status.h)
     "RTHS_E_MODEL_ELEM_PARAM", "RTHS_E_MODEL_EXP_DOF", "RTHS_E_INT_KIND", "RTHS_E_INT_RHO",
     "RTHS_E_INT_PARAM", "RTHS_E_CTL_PARAM", "RTHS_E_CTL_KIND", "RTHS_E_SAFE_PARAM",
     "RTHS_E_EXEC_CONFIG", "RTHS_E_MODEL_MASS", "RTHS_E_MODEL_STIFFNESS",
+    # FE frame records (fe_*): status.h 330-358
+    "RTHS_E_FE_NODE", "RTHS_E_FE_CONSTRAINT", "RTHS_E_FE_MASS", "RTHS_E_FE_DAMPING",
+    "RTHS_E_FE_LOAD", "RTHS_E_FE_RECORDER", "RTHS_E_FE_ACTUATOR", "RTHS_E_FE_SECTION",
+    "RTHS_E_MAT_TYPE", "RTHS_E_MAT_PARAM", "RTHS_E_SEC_PARAM", "RTHS_E_SEC_MAT",
+    "RTHS_E_FE_ELEM_TYPE", "RTHS_E_FE_ELEM_TRANSF", "RTHS_E_FE_ELEM_PARAM", "RTHS_E_FE_ELEM_MAT",
 }
 
 
@@ -647,9 +652,9 @@ class CGen:
             if r.count == "actuator":
                 self.errdef(f"{r.name}_act", "RTHS_E_MODEL_EXP_DOF", r.name,
                             f"{r.name.upper()}: actuator index outside the RUN record's actuators")
-            if r.needs:
+            if r.needs:  # "a|b": either record
                 self.errdef(f"{r.name}_needs", "RTHS_E_EXEC_CONFIG", r.name,
-                            f"{r.name.upper()} record without a {r.needs.upper()} record")
+                            f"{r.name.upper()} record without a {' or '.join(x.upper() for x in r.needs.split('|'))} record")
             if r.required or r.required_with:
                 what = "every actuator needs one" if r.count == "actuator" else "missing"
                 if r.required_with:
@@ -797,7 +802,8 @@ class CGen:
                     present = f"rths_cfg_any(c->ix_{n})"
                 else:
                     present = f"c->n_{n} > 0"
-                L.append(f"    if (({present}) && !c->have_{r.needs}) return fail(err, &E_{cid(n)}_NEEDS, -1);")
+                have = " || ".join(f"c->have_{x}" for x in r.needs.split("|"))
+                L.append(f"    if (({present}) && !({have})) return fail(err, &E_{cid(n)}_NEEDS, -1);")
             if r.count == "one":
                 L += [f"    if (c->ix_{n}.p) {{",
                       f"      st = dec_{n}(c, err, c->ix_{n}.p, c->ix_{n}.plen, &c->{n}, -1);",
@@ -1006,8 +1012,11 @@ def py_module(version, units, enums, recs, limits, chans) -> str:
         n = r.name
         P.append(f"    if {r.scope!r} in scopes:")
         if r.needs:
-            P.append(f"        if c.get({n!r}) and c.get({r.needs!r}) is None:")
-            P.append(f"            raise Err('RTHS_E_EXEC_CONFIG', {n!r}, {(n.upper() + ' record without a ' + r.needs.upper() + ' record')!r})")
+            alts = r.needs.split("|")
+            cond = " and ".join(f"c.get({x!r}) is None" for x in alts)
+            what = " or ".join(x.upper() for x in alts)
+            P.append(f"        if c.get({n!r}) and {cond}:")
+            P.append(f"            raise Err('RTHS_E_EXEC_CONFIG', {n!r}, {(n.upper() + ' record without a ' + what + ' record')!r})")
         if r.count == "one":
             P.append(f"        if c.get({n!r}) is not None:")
             P.append(f"            _v_{n}(c, c[{n!r}], -1)")

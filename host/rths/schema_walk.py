@@ -116,6 +116,28 @@ def base_config() -> dict:
     c["iff"] = {1: {**_defaults("iff"), "m": -2.0, "c_tot": 500.0, "omega_s": 6.28,
                     "omega_q": 0.8, "tau": 0.0, "tau_f": 0.0, "omega_f": 0.0, "source": 0}}
     c["emu_fault"] = [{**_defaults("emu_fault"), "kind": 1, "tick": 100, "act": 0}]
+    # FE frame records (docs/fe.md): decoded beside the model here (the staging, not the
+    # decoder, refuses a test with both)
+    c["fe_model"] = {**_defaults("fe_model"), "n_nodes": 2, "alpha_m": 0.1, "beta_k_init": 0.001}
+    c["fe_node"] = [{**_defaults("fe_node"), "x": 0.0, "y": 0.0, "fix": 7},
+                    {**_defaults("fe_node"), "x": 0.0, "y": 3.0, "mx": 1e3, "my": 1e3, "mr": 1.0}]
+    c["fe_mpc"] = [{**_defaults("fe_mpc"), "kind": 1, "retained": 0, "constrained": 1, "dofs": 1}]
+    c["fe_material"] = [{**_defaults("fe_material"), "type": 3, "n": 3, "p": [345e6, 200e9, 0.02]}]
+    c["fe_section"] = [{**_defaults("fe_section"), "first_part": 0, "n_parts": 1}]
+    c["fe_part"] = [{**_defaults("fe_part"), "kind": 1, "material": 0, "n1": 4, "n2": 1,
+                     "v": [-0.1, -0.1, 0.1, 0.1, 0.0, 0.0, 0.0, 0.0]}]
+    c["fe_element"] = [{**_defaults("fe_element"), "type": 1, "node_i": 0, "node_j": 1,
+                        "transf": 1, "dir": [0.0, 0.0, 0.0], "mat": [0.0, 0.0, 0.0],
+                        "A": 0.01, "E": 200e9, "I": 1e-4, "orient": [0.0, 0.0, 0.0, 0.0]}]
+    c["fe_series"] = [{**_defaults("fe_series"), "kind": 3, "dt": 0.01, "count": 3,
+                       "values": [0.0, 1.0, 0.0]}]
+    c["fe_excite"] = [{**_defaults("fe_excite"), "dir": 1, "series": 0}]
+    c["fe_pattern"] = [{**_defaults("fe_pattern"), "series": 0, "n_loads": 1}]
+    c["fe_load"] = [{**_defaults("fe_load"), "node": 1, "fx": 10.0}]
+    c["fe_recorder"] = [{**_defaults("fe_recorder"), "kind": 1, "index": 1}]
+    for k in range(N_ACT):
+        c.setdefault("fe_act", {})[k] = {**_defaults("fe_act"), "n_terms": 1, "node": [1],
+                                         "comp": [0], "w": [1.0]}
     S.validate(c)  # the base must be valid
     return c
 

@@ -116,6 +116,101 @@ typedef enum {
   RTHS_CFG_EMU_CHANNEL_FORCE = 1, /* force: force */
   RTHS_CFG_EMU_CHANNEL_CURRENT = 2, /* current: MR current */
 } rths_cfg_enum_emu_channel;
+/* uniaxial material (OpenSees name; parameters in OpenSees order, rths/fe_mat.h) */
+typedef enum {
+  RTHS_CFG_FE_MAT_ELASTIC = 1, /* Elastic: E eta */
+  RTHS_CFG_FE_MAT_ELASTICPP = 2, /* ElasticPP: E epsyP epsyN eps0 */
+  RTHS_CFG_FE_MAT_STEEL01 = 3, /* Steel01: Fy E0 b a1 a2 a3 a4 */
+  RTHS_CFG_FE_MAT_STEEL02 = 4, /* Steel02: Fy E0 b R0 cR1 cR2 a1 a2 a3 a4 sigInit */
+  RTHS_CFG_FE_MAT_CONCRETE01 = 5, /* Concrete01: fpc epsc0 fpcu epsU */
+  RTHS_CFG_FE_MAT_HYSTERETIC = 6, /* Hysteretic: 3-point backbone, 17 values */
+  RTHS_CFG_FE_MAT_HYSTERETIC2 = 7, /* Hysteretic2: Hysteretic with the 2-point backbone, 13 values */
+  RTHS_CFG_FE_MAT_BOUCWEN = 8, /* BoucWen: alpha ko n gamma beta Ao deltaA deltaNu deltaEta tol maxNumIter */
+  RTHS_CFG_FE_MAT_SAWS = 9, /* SAWS: CUREE / MSTEW F0 FI DU S0 R1 R2 R3 R4 alpha beta */
+  RTHS_CFG_FE_MAT_VISCOUS = 10, /* Viscous: C alpha minVel */
+  RTHS_CFG_FE_MAT_MAXWELL = 11, /* Maxwell: nonlinear Maxwell fluid damper K C alpha nsub */
+} rths_cfg_enum_fe_mat;
+/* frame element (OpenSees name, rths/fe_elem.h) */
+typedef enum {
+  RTHS_CFG_FE_ELEM_ELASTICBEAMCOLUMN = 1, /* elasticBeamColumn: A E Iz transf */
+  RTHS_CFG_FE_ELEM_ZEROLENGTH = 2, /* zeroLength: -mat -dir per direction */
+  RTHS_CFG_FE_ELEM_DISPBEAMCOLUMN = 3, /* dispBeamColumn: fiber section, beamIntegration */
+  RTHS_CFG_FE_ELEM_FORCEBEAMCOLUMN = 4, /* forceBeamColumn: fiber section, beamIntegration, -iter */
+  RTHS_CFG_FE_ELEM_TRUSS = 5, /* truss: A material (corotTruss with the corotational flag) */
+  RTHS_CFG_FE_ELEM_TWONODELINK = 6, /* twoNodeLink: -mat -dir, -shearDist */
+} rths_cfg_enum_fe_elem;
+/* geometric transformation of a beam */
+typedef enum {
+  RTHS_CFG_FE_TRANSF_NONE = 0, /* none: not a beam */
+  RTHS_CFG_FE_TRANSF_LINEAR = 1, /* Linear: small displacements */
+  RTHS_CFG_FE_TRANSF_PDELTA = 2, /* PDelta: P-Delta */
+  RTHS_CFG_FE_TRANSF_COROTATIONAL = 3, /* Corotational: large displacements */
+} rths_cfg_enum_fe_transf;
+/* beam integration of a fiber element */
+typedef enum {
+  RTHS_CFG_FE_INTEG_NONE = 0, /* none: not a fiber beam */
+  RTHS_CFG_FE_INTEG_LEGENDRE = 1, /* Legendre: Gauss-Legendre */
+  RTHS_CFG_FE_INTEG_LOBATTO = 2, /* Lobatto: Gauss-Lobatto */
+} rths_cfg_enum_fe_integ;
+/* multi-point constraint (eliminated by transformation) */
+typedef enum {
+  RTHS_CFG_FE_MPC_EQUAL_DOF = 1, /* equal_dof: equalDOF retained constrained dofs */
+  RTHS_CFG_FE_MPC_RIGID_DIAPHRAGM = 2, /* rigid_diaphragm: 2D rigid floor: ux of the constrained node = ux of the retained node (same height) */
+} rths_cfg_enum_fe_mpc;
+/* part of a fiber section */
+typedef enum {
+  RTHS_CFG_FE_PART_RECT = 1, /* rect: patch rect */
+  RTHS_CFG_FE_PART_QUAD = 2, /* quad: patch quad */
+  RTHS_CFG_FE_PART_STRAIGHT = 3, /* straight: layer straight */
+  RTHS_CFG_FE_PART_FIBER = 4, /* fiber: a single fiber */
+} rths_cfg_enum_fe_part;
+/* time series (OpenSees timeSeries) */
+typedef enum {
+  RTHS_CFG_FE_SERIES_CONSTANT = 1, /* Constant: factor */
+  RTHS_CFG_FE_SERIES_LINEAR = 2, /* Linear: factor (t - t_start) */
+  RTHS_CFG_FE_SERIES_PATH = 3, /* Path: values every dt, linear interpolation, 0 after the last */
+  RTHS_CFG_FE_SERIES_TRIG = 4, /* Trig: factor sin(2 pi (t - t_start) / period + shift) up to t_end */
+} rths_cfg_enum_fe_series;
+/* recorded quantity of the FE model */
+typedef enum {
+  RTHS_CFG_FE_REC_NODE_DISP = 1, /* node_disp: node displacement (relative) */
+  RTHS_CFG_FE_REC_NODE_VEL = 2, /* node_vel: node velocity */
+  RTHS_CFG_FE_REC_NODE_ACCEL = 3, /* node_accel: node acceleration (relative) */
+  RTHS_CFG_FE_REC_ELEMENT_FORCE = 4, /* element_force: element global resisting force */
+  RTHS_CFG_FE_REC_ELEMENT_DEFORMATION = 5, /* element_deformation: element basic deformation */
+  RTHS_CFG_FE_REC_ELEMENT_BASIC_FORCE = 6, /* element_basic_force: element basic force */
+  RTHS_CFG_FE_REC_SECTION_FORCE = 7, /* section_force: section force (N, M) */
+  RTHS_CFG_FE_REC_SECTION_DEFORMATION = 8, /* section_deformation: section deformation (eps0, kappa) */
+  RTHS_CFG_FE_REC_REACTION = 9, /* reaction: sum of the element forces at a node */
+} rths_cfg_enum_fe_rec;
+/* where the FE elements are evaluated in a KR / MKR step */
+typedef enum {
+  RTHS_CFG_FE_WEIGHTING_FORCE = 0, /* force: at u_{i+1}, forces weighted (TP form, as the dense integrator) */
+  RTHS_CFG_FE_WEIGHTING_DISPLACEMENT = 1, /* displacement: at u_alpha (OpenSees KRAlphaExplicit) */
+} rths_cfg_enum_fe_weighting;
+/* element state committed after a displacement-weighted step */
+typedef enum {
+  RTHS_CFG_FE_COMMIT_ALPHA = 0, /* alpha: at u_alpha (OpenSees' default) */
+  RTHS_CFG_FE_COMMIT_END = 1, /* end: at u_{i+1} (-updateElemDisp) */
+} rths_cfg_enum_fe_commit;
+/* integration path of the FE model */
+typedef enum {
+  RTHS_CFG_FE_SOLVER_AUTO = 0, /* auto: the faster one by the cost model (reported) */
+  RTHS_CFG_FE_SOLVER_DENSE = 1, /* dense: dense A-matrices (n <= RTHS_MAX_DOF) */
+  RTHS_CFG_FE_SOLVER_SPARSE = 2, /* sparse: one sparse solve per step */
+} rths_cfg_enum_fe_solver;
+/* fill-reducing equation numbering */
+typedef enum {
+  RTHS_CFG_FE_ORDER_AUTO = 0, /* auto: the cheapest of the three */
+  RTHS_CFG_FE_ORDER_NATURAL = 1, /* natural: node order */
+  RTHS_CFG_FE_ORDER_RCM = 2, /* rcm: reverse Cuthill-McKee */
+  RTHS_CFG_FE_ORDER_ND = 3, /* nd: nested dissection */
+} rths_cfg_enum_fe_order;
+/* initial acceleration of an FE run */
+typedef enum {
+  RTHS_CFG_FE_START_EQUILIBRIUM = 0, /* equilibrium: a0 = M^-1 (F0 - R0): the physical start */
+  RTHS_CFG_FE_START_ZERO_ACCEL = 1, /* zero_accel: a0 = 0, as OpenSees KRAlphaExplicit without setNodeAccel */
+} rths_cfg_enum_fe_start;
 
 /* ---- record tags ---- */
 enum {
@@ -130,6 +225,19 @@ enum {
   RTHS_TAG_LOAD = 0x0016, /* nodal load pattern */
   RTHS_TAG_ELEMENT = 0x0017, /* story-shear / damper element between two DOFs */
   RTHS_TAG_EXP_ACT = 0x0018, /* where an actuator acts on the model, and its specimen estimate */
+  RTHS_TAG_FE_MODEL = 0x0050, /* an FE frame is the numerical substructure (instead of the model record) */
+  RTHS_TAG_FE_NODE = 0x0051, /* a node of the FE model (index = position) */
+  RTHS_TAG_FE_MPC = 0x0052, /* an equalDOF / rigid-diaphragm constraint */
+  RTHS_TAG_FE_MATERIAL = 0x0053, /* a uniaxial material (index = position) */
+  RTHS_TAG_FE_SECTION = 0x0054, /* a fiber section: its parts are fe_part[first_part ..] */
+  RTHS_TAG_FE_PART = 0x0055, /* a patch, layer or fiber of a section */
+  RTHS_TAG_FE_ELEMENT = 0x0056, /* a frame element */
+  RTHS_TAG_FE_SERIES = 0x0057, /* a time series */
+  RTHS_TAG_FE_EXCITE = 0x0058, /* a uniform excitation: F -= M iota ag */
+  RTHS_TAG_FE_PATTERN = 0x0059, /* a plain load pattern: its loads are the next n_loads fe_load records */
+  RTHS_TAG_FE_LOAD = 0x005A, /* a nodal load of a pattern */
+  RTHS_TAG_FE_RECORDER = 0x005B, /* a recorded quantity (the first RTHS_MAX_MONITOR go to the mon channels) */
+  RTHS_TAG_FE_ACT = 0x005C, /* where an actuator acts on the FE model: d = sum w u(node, dof); its force enters as force_scale f w */
   RTHS_TAG_INTEGRATOR = 0x0020, /* time integration of the numerical substructure (step = n_sub / tick rate) */
   RTHS_TAG_COMP = 0x0030, /* delay compensation of one actuator */
   RTHS_TAG_ATS = 0x0031, /* adaptive time series compensator (kind = ats; ALGORITHMS.md 4.4) */
@@ -303,6 +411,135 @@ typedef struct {
   double force_scale; /* model force = force_scale x measured force (seed 003 3.2) */
 } rths_cfg_exp_act;
 void rths_cfg_exp_act_default(rths_cfg_exp_act *r);
+/* 0x0050 FE_MODEL: an FE frame is the numerical substructure (instead of the model record) (one) */
+typedef struct {
+  uint32_t n_nodes; /* nodes */
+  double alpha_m; /* Rayleigh alphaM, 1/s */
+  double beta_k_init; /* Rayleigh betaKinit (initial stiffness), s */
+  rths_cfg_enum_fe_order ordering; /* equation numbering */
+  rths_cfg_enum_fe_weighting weighting; /* element evaluation point (KR / MKR) */
+  rths_cfg_enum_fe_commit commit; /* element commit point (displacement weighting) */
+  rths_cfg_enum_fe_solver solver; /* dense or sparse integration */
+  rths_cfg_enum_fe_start start; /* initial acceleration */
+} rths_cfg_fe_model;
+void rths_cfg_fe_model_default(rths_cfg_fe_model *r);
+/* 0x0051 FE_NODE: a node of the FE model (index = position) (list) */
+typedef struct {
+  double x; /* x coordinate, m */
+  double y; /* y coordinate, m */
+  uint32_t fix; /* fixed DOFs */
+  double mx; /* mass in x, kg */
+  double my; /* mass in y, kg */
+  double mr; /* rotational mass, kg*m**2 */
+} rths_cfg_fe_node;
+void rths_cfg_fe_node_default(rths_cfg_fe_node *r);
+/* 0x0052 FE_MPC: an equalDOF / rigid-diaphragm constraint (list) */
+typedef struct {
+  rths_cfg_enum_fe_mpc kind; /* constraint */
+  uint32_t retained; /* retained node (index) */
+  uint32_t constrained; /* constrained node (index) */
+  uint32_t dofs; /* tied DOFs (bits 1 ux, 2 uy, 4 rz) */
+} rths_cfg_fe_mpc;
+void rths_cfg_fe_mpc_default(rths_cfg_fe_mpc *r);
+/* 0x0053 FE_MATERIAL: a uniaxial material (index = position) (list) */
+typedef struct {
+  rths_cfg_enum_fe_mat type; /* material */
+  uint32_t n; /* parameters given (OpenSees defaults fill the rest) */
+  rths_cfg_arr p; /* parameters in OpenSees order, SI */
+} rths_cfg_fe_material;
+void rths_cfg_fe_material_default(rths_cfg_fe_material *r);
+/* 0x0054 FE_SECTION: a fiber section: its parts are fe_part[first_part ..] (list) */
+typedef struct {
+  uint32_t no_centroid; /* reference axis y = 0 (-noCentroid) */
+  uint32_t first_part; /* first part */
+  uint32_t n_parts; /* parts */
+} rths_cfg_fe_section;
+void rths_cfg_fe_section_default(rths_cfg_fe_section *r);
+/* 0x0055 FE_PART: a patch, layer or fiber of a section (list) */
+typedef struct {
+  rths_cfg_enum_fe_part kind; /* part */
+  uint32_t material; /* material (index) */
+  uint32_t n1; /* subdivisions y / IJ, or the bar count */
+  uint32_t n2; /* subdivisions z / JK */
+  double area; /* bar / fiber area, m**2 */
+  double v[8]; /* coordinates (OpenSees order), m */
+} rths_cfg_fe_part;
+void rths_cfg_fe_part_default(rths_cfg_fe_part *r);
+/* 0x0056 FE_ELEMENT: a frame element (list) */
+typedef struct {
+  rths_cfg_enum_fe_elem type; /* element */
+  uint32_t node_i; /* node I (index) */
+  uint32_t node_j; /* node J (index) */
+  rths_cfg_enum_fe_transf transf; /* beams: geometric transformation */
+  rths_cfg_enum_fe_integ integ; /* fiber beams: integration */
+  uint32_t n_ip; /* fiber beams: integration points */
+  uint32_t section; /* fiber beams: section (index) */
+  uint32_t n_dir; /* zeroLength / twoNodeLink: directions */
+  double dir[3]; /* -dir values (1 x, 2 y, 3 rz) */
+  double mat[3]; /* material per direction (index; truss: the first) */
+  uint32_t flags; /* flags */
+  uint32_t max_iter; /* forceBeamColumn: iterations */
+  double A; /* area, m**2 */
+  double E; /* Young's modulus, Pa */
+  double I; /* moment of inertia, m**4 */
+  double orient[4]; /* -orient x1 x2 yp1 yp2 */
+  double shear_dist; /* twoNodeLink -shearDist */
+  double tol; /* forceBeamColumn tolerance (0: fixed iterations), N*m */
+} rths_cfg_fe_element;
+void rths_cfg_fe_element_default(rths_cfg_fe_element *r);
+/* 0x0057 FE_SERIES: a time series (list) */
+typedef struct {
+  rths_cfg_enum_fe_series kind; /* series */
+  double factor; /* -factor */
+  double t_start; /* start time, s */
+  double dt; /* Path: time step, s */
+  double period; /* Trig: period, s */
+  double t_end; /* Trig: end time, s */
+  double shift; /* Trig: phase shift, rad */
+  uint32_t count; /* Path: values */
+  rths_cfg_arr values; /* Path: values (times factor) */
+} rths_cfg_fe_series;
+void rths_cfg_fe_series_default(rths_cfg_fe_series *r);
+/* 0x0058 FE_EXCITE: a uniform excitation: F -= M iota ag (list) */
+typedef struct {
+  uint32_t dir; /* 1 x, 2 y, 3 rz */
+  uint32_t series; /* acceleration series (index), m/s^2 */
+  double factor; /* -fact */
+} rths_cfg_fe_excite;
+void rths_cfg_fe_excite_default(rths_cfg_fe_excite *r);
+/* 0x0059 FE_PATTERN: a plain load pattern: its loads are the next n_loads fe_load records (list) */
+typedef struct {
+  uint32_t series; /* series (index) */
+  uint32_t n_loads; /* loads */
+} rths_cfg_fe_pattern;
+void rths_cfg_fe_pattern_default(rths_cfg_fe_pattern *r);
+/* 0x005A FE_LOAD: a nodal load of a pattern (list) */
+typedef struct {
+  uint32_t node; /* node (index) */
+  double fx; /* force x, N */
+  double fy; /* force y, N */
+  double mz; /* moment, N*m */
+} rths_cfg_fe_load;
+void rths_cfg_fe_load_default(rths_cfg_fe_load *r);
+/* 0x005B FE_RECORDER: a recorded quantity (the first RTHS_MAX_MONITOR go to the mon channels) (list) */
+typedef struct {
+  rths_cfg_enum_fe_rec kind; /* quantity */
+  uint32_t index; /* node or element (index) */
+  uint32_t comp; /* DOF / component (0-based) */
+  uint32_t ip; /* section: integration point (0-based) */
+} rths_cfg_fe_recorder;
+void rths_cfg_fe_recorder_default(rths_cfg_fe_recorder *r);
+/* 0x005C FE_ACT: where an actuator acts on the FE model: d = sum w u(node, dof); its force enters as force_scale f w (actuator) */
+typedef struct {
+  uint32_t n_terms; /* terms */
+  rths_cfg_arr node; /* node (index) */
+  rths_cfg_arr comp; /* DOF (0 ux, 1 uy, 2 rz) */
+  rths_cfg_arr w; /* weights */
+  double k_est; /* estimated specimen stiffness (in the integration parameters), N/m */
+  double c_est; /* estimated specimen damping, N*s/m */
+  double force_scale; /* model force = force_scale x measured force */
+} rths_cfg_fe_act;
+void rths_cfg_fe_act_default(rths_cfg_fe_act *r);
 /* 0x0020 INTEGRATOR: time integration of the numerical substructure (step = n_sub / tick rate) (one) */
 typedef struct {
   rths_cfg_enum_integrator kind; /* scheme */
@@ -566,6 +803,32 @@ typedef struct {
   rths_cfg_view element[RTHS_MAX_ELEM];
   uint32_t have_exp_act[RTHS_MAX_ACT];
   rths_cfg_exp_act exp_act[RTHS_MAX_ACT];
+  uint32_t have_fe_model;
+  rths_cfg_fe_model fe_model;
+  uint32_t n_fe_node;
+  rths_cfg_view fe_node[RTHS_FE_MAX_NODES];
+  uint32_t n_fe_mpc;
+  rths_cfg_view fe_mpc[RTHS_FE_MAX_MPC];
+  uint32_t n_fe_material;
+  rths_cfg_view fe_material[RTHS_FE_MAX_MATS];
+  uint32_t n_fe_section;
+  rths_cfg_view fe_section[RTHS_FE_MAX_SECS];
+  uint32_t n_fe_part;
+  rths_cfg_view fe_part[RTHS_FE_MAX_SEC_PARTS];
+  uint32_t n_fe_element;
+  rths_cfg_view fe_element[RTHS_FE_MAX_ELEMS];
+  uint32_t n_fe_series;
+  rths_cfg_view fe_series[RTHS_FE_MAX_SERIES];
+  uint32_t n_fe_excite;
+  rths_cfg_view fe_excite[RTHS_FE_MAX_EXCITE];
+  uint32_t n_fe_pattern;
+  rths_cfg_view fe_pattern[RTHS_FE_MAX_PATTERNS];
+  uint32_t n_fe_load;
+  rths_cfg_view fe_load[RTHS_FE_MAX_NODAL_LOADS];
+  uint32_t n_fe_recorder;
+  rths_cfg_view fe_recorder[RTHS_FE_MAX_RECORDERS];
+  uint32_t have_fe_act[RTHS_MAX_ACT];
+  rths_cfg_fe_act fe_act[RTHS_MAX_ACT];
   uint32_t have_integrator;
   rths_cfg_integrator integrator;
   uint32_t have_comp[RTHS_MAX_ACT];
@@ -604,6 +867,8 @@ typedef struct {
   rths_cfg_view ix_iota;
   rths_cfg_view ix_ground;
   rths_cfg_view ix_exp_act[RTHS_MAX_ACT];
+  rths_cfg_view ix_fe_model;
+  rths_cfg_view ix_fe_act[RTHS_MAX_ACT];
   rths_cfg_view ix_integrator;
   rths_cfg_view ix_comp[RTHS_MAX_ACT];
   rths_cfg_view ix_ats[RTHS_MAX_ACT];
@@ -633,6 +898,17 @@ RTHS_MUST_CHECK rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, ui
 const char *rths_cfg_why(const rths_cfg *c);
 RTHS_MUST_CHECK rths_status rths_cfg_get_load(const rths_cfg *c, uint32_t i, rths_cfg_load *out);
 RTHS_MUST_CHECK rths_status rths_cfg_get_element(const rths_cfg *c, uint32_t i, rths_cfg_element *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_node(const rths_cfg *c, uint32_t i, rths_cfg_fe_node *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_mpc(const rths_cfg *c, uint32_t i, rths_cfg_fe_mpc *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_material(const rths_cfg *c, uint32_t i, rths_cfg_fe_material *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_section(const rths_cfg *c, uint32_t i, rths_cfg_fe_section *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_part(const rths_cfg *c, uint32_t i, rths_cfg_fe_part *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_element(const rths_cfg *c, uint32_t i, rths_cfg_fe_element *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_series(const rths_cfg *c, uint32_t i, rths_cfg_fe_series *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_excite(const rths_cfg *c, uint32_t i, rths_cfg_fe_excite *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_pattern(const rths_cfg *c, uint32_t i, rths_cfg_fe_pattern *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_load(const rths_cfg *c, uint32_t i, rths_cfg_fe_load *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_fe_recorder(const rths_cfg *c, uint32_t i, rths_cfg_fe_recorder *out);
 RTHS_MUST_CHECK rths_status rths_cfg_get_emu_fault(const rths_cfg *c, uint32_t i, rths_cfg_emu_fault *out);
 
 /* element parameters in the element.h index order (rths_elem_desc.p); returns the count */

@@ -12,6 +12,7 @@
 #include "rths/ats.h"
 #include "rths/cfg_gen.h"
 #include "rths/compensator.h"
+#include "rths/exec_fe.h"
 #include "rths/iff.h"
 #include "rths/integrator.h"
 #include "rths/limits.h"
@@ -82,6 +83,9 @@ typedef struct {
   uint32_t n_monitor;
   int32_t monitor[RTHS_MAX_MONITOR];
   uint32_t has_model;              /* 0: actuators only (no integrator; holds init_cmd) */
+  uint32_t has_fe;                 /* the numerical substructure is an FE frame (exec_fe_hook.c;
+                                      has_model is 1 too) */
+  rths_exec_fe fe_step;            /* its integration step (model and sparse integrator: exec_fe_hook.c) */
   rths_model model;
   rths_int_config int_cfg;
   rths_integrator integ;

@@ -69,10 +69,63 @@ static const rths_cfg_errdef E_EXP_ACT_DUP = {RTHS_E_LINK_DECODE, "exp_act", "EX
 static const rths_cfg_errdef E_EXP_ACT_ACT = {RTHS_E_MODEL_EXP_DOF, "exp_act", "EXP_ACT: actuator index outside the RUN record's actuators"};
 static const rths_cfg_errdef E_EXP_ACT_NEEDS = {RTHS_E_EXEC_CONFIG, "exp_act", "EXP_ACT record without a MODEL record"};
 static const rths_cfg_errdef E_EXP_ACT_MISSING = {RTHS_E_MODEL_EXP_DOF, "exp_act", "EXP_ACT record: every actuator needs one (with MODEL)"};
+static const rths_cfg_errdef E_FE_MODEL_SHORT = {RTHS_E_LINK_DECODE, "fe_model", "FE_MODEL record shorter than its layout"};
+static const rths_cfg_errdef E_FE_MODEL_LONG = {RTHS_E_LINK_DECODE, "fe_model", "FE_MODEL record longer than its layout"};
+static const rths_cfg_errdef E_FE_MODEL_DUP = {RTHS_E_LINK_DECODE, "fe_model", "FE_MODEL: two records"};
+static const rths_cfg_errdef E_FE_NODE_SHORT = {RTHS_E_LINK_DECODE, "fe_node", "FE_NODE record shorter than its layout"};
+static const rths_cfg_errdef E_FE_NODE_LONG = {RTHS_E_LINK_DECODE, "fe_node", "FE_NODE record longer than its layout"};
+static const rths_cfg_errdef E_FE_NODE_FULL = {RTHS_E_CAPACITY, "fe_node", "FE_NODE: more records than RTHS_FE_MAX_NODES"};
+static const rths_cfg_errdef E_FE_NODE_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_node", "FE_NODE record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_MPC_SHORT = {RTHS_E_LINK_DECODE, "fe_mpc", "FE_MPC record shorter than its layout"};
+static const rths_cfg_errdef E_FE_MPC_LONG = {RTHS_E_LINK_DECODE, "fe_mpc", "FE_MPC record longer than its layout"};
+static const rths_cfg_errdef E_FE_MPC_FULL = {RTHS_E_CAPACITY, "fe_mpc", "FE_MPC: more records than RTHS_FE_MAX_MPC"};
+static const rths_cfg_errdef E_FE_MPC_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_mpc", "FE_MPC record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_MATERIAL_SHORT = {RTHS_E_LINK_DECODE, "fe_material", "FE_MATERIAL record shorter than its layout"};
+static const rths_cfg_errdef E_FE_MATERIAL_LONG = {RTHS_E_LINK_DECODE, "fe_material", "FE_MATERIAL record longer than its layout"};
+static const rths_cfg_errdef E_FE_MATERIAL_FULL = {RTHS_E_CAPACITY, "fe_material", "FE_MATERIAL: more records than RTHS_FE_MAX_MATS"};
+static const rths_cfg_errdef E_FE_MATERIAL_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_material", "FE_MATERIAL record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_SECTION_SHORT = {RTHS_E_LINK_DECODE, "fe_section", "FE_SECTION record shorter than its layout"};
+static const rths_cfg_errdef E_FE_SECTION_LONG = {RTHS_E_LINK_DECODE, "fe_section", "FE_SECTION record longer than its layout"};
+static const rths_cfg_errdef E_FE_SECTION_FULL = {RTHS_E_CAPACITY, "fe_section", "FE_SECTION: more records than RTHS_FE_MAX_SECS"};
+static const rths_cfg_errdef E_FE_SECTION_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_section", "FE_SECTION record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_PART_SHORT = {RTHS_E_LINK_DECODE, "fe_part", "FE_PART record shorter than its layout"};
+static const rths_cfg_errdef E_FE_PART_LONG = {RTHS_E_LINK_DECODE, "fe_part", "FE_PART record longer than its layout"};
+static const rths_cfg_errdef E_FE_PART_FULL = {RTHS_E_CAPACITY, "fe_part", "FE_PART: more records than RTHS_FE_MAX_SEC_PARTS"};
+static const rths_cfg_errdef E_FE_PART_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_part", "FE_PART record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_ELEMENT_SHORT = {RTHS_E_LINK_DECODE, "fe_element", "FE_ELEMENT record shorter than its layout"};
+static const rths_cfg_errdef E_FE_ELEMENT_LONG = {RTHS_E_LINK_DECODE, "fe_element", "FE_ELEMENT record longer than its layout"};
+static const rths_cfg_errdef E_FE_ELEMENT_FULL = {RTHS_E_CAPACITY, "fe_element", "FE_ELEMENT: more records than RTHS_FE_MAX_ELEMS"};
+static const rths_cfg_errdef E_FE_ELEMENT_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_element", "FE_ELEMENT record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_SERIES_SHORT = {RTHS_E_LINK_DECODE, "fe_series", "FE_SERIES record shorter than its layout"};
+static const rths_cfg_errdef E_FE_SERIES_LONG = {RTHS_E_LINK_DECODE, "fe_series", "FE_SERIES record longer than its layout"};
+static const rths_cfg_errdef E_FE_SERIES_FULL = {RTHS_E_CAPACITY, "fe_series", "FE_SERIES: more records than RTHS_FE_MAX_SERIES"};
+static const rths_cfg_errdef E_FE_SERIES_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_series", "FE_SERIES record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_EXCITE_SHORT = {RTHS_E_LINK_DECODE, "fe_excite", "FE_EXCITE record shorter than its layout"};
+static const rths_cfg_errdef E_FE_EXCITE_LONG = {RTHS_E_LINK_DECODE, "fe_excite", "FE_EXCITE record longer than its layout"};
+static const rths_cfg_errdef E_FE_EXCITE_FULL = {RTHS_E_CAPACITY, "fe_excite", "FE_EXCITE: more records than RTHS_FE_MAX_EXCITE"};
+static const rths_cfg_errdef E_FE_EXCITE_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_excite", "FE_EXCITE record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_PATTERN_SHORT = {RTHS_E_LINK_DECODE, "fe_pattern", "FE_PATTERN record shorter than its layout"};
+static const rths_cfg_errdef E_FE_PATTERN_LONG = {RTHS_E_LINK_DECODE, "fe_pattern", "FE_PATTERN record longer than its layout"};
+static const rths_cfg_errdef E_FE_PATTERN_FULL = {RTHS_E_CAPACITY, "fe_pattern", "FE_PATTERN: more records than RTHS_FE_MAX_PATTERNS"};
+static const rths_cfg_errdef E_FE_PATTERN_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_pattern", "FE_PATTERN record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_LOAD_SHORT = {RTHS_E_LINK_DECODE, "fe_load", "FE_LOAD record shorter than its layout"};
+static const rths_cfg_errdef E_FE_LOAD_LONG = {RTHS_E_LINK_DECODE, "fe_load", "FE_LOAD record longer than its layout"};
+static const rths_cfg_errdef E_FE_LOAD_FULL = {RTHS_E_CAPACITY, "fe_load", "FE_LOAD: more records than RTHS_FE_MAX_NODAL_LOADS"};
+static const rths_cfg_errdef E_FE_LOAD_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_load", "FE_LOAD record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_RECORDER_SHORT = {RTHS_E_LINK_DECODE, "fe_recorder", "FE_RECORDER record shorter than its layout"};
+static const rths_cfg_errdef E_FE_RECORDER_LONG = {RTHS_E_LINK_DECODE, "fe_recorder", "FE_RECORDER record longer than its layout"};
+static const rths_cfg_errdef E_FE_RECORDER_FULL = {RTHS_E_CAPACITY, "fe_recorder", "FE_RECORDER: more records than RTHS_FE_MAX_RECORDERS"};
+static const rths_cfg_errdef E_FE_RECORDER_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_recorder", "FE_RECORDER record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_ACT_SHORT = {RTHS_E_LINK_DECODE, "fe_act", "FE_ACT record shorter than its layout"};
+static const rths_cfg_errdef E_FE_ACT_LONG = {RTHS_E_LINK_DECODE, "fe_act", "FE_ACT record longer than its layout"};
+static const rths_cfg_errdef E_FE_ACT_DUP = {RTHS_E_LINK_DECODE, "fe_act", "FE_ACT: two records for the same actuator"};
+static const rths_cfg_errdef E_FE_ACT_ACT = {RTHS_E_MODEL_EXP_DOF, "fe_act", "FE_ACT: actuator index outside the RUN record's actuators"};
+static const rths_cfg_errdef E_FE_ACT_NEEDS = {RTHS_E_EXEC_CONFIG, "fe_act", "FE_ACT record without a FE_MODEL record"};
+static const rths_cfg_errdef E_FE_ACT_MISSING = {RTHS_E_FE_ACTUATOR, "fe_act", "FE_ACT record: every actuator needs one (with FE_MODEL)"};
 static const rths_cfg_errdef E_INTEGRATOR_SHORT = {RTHS_E_LINK_DECODE, "integrator", "INTEGRATOR record shorter than its layout"};
 static const rths_cfg_errdef E_INTEGRATOR_LONG = {RTHS_E_LINK_DECODE, "integrator", "INTEGRATOR record longer than its layout"};
 static const rths_cfg_errdef E_INTEGRATOR_DUP = {RTHS_E_LINK_DECODE, "integrator", "INTEGRATOR: two records"};
-static const rths_cfg_errdef E_INTEGRATOR_NEEDS = {RTHS_E_EXEC_CONFIG, "integrator", "INTEGRATOR record without a MODEL record"};
+static const rths_cfg_errdef E_INTEGRATOR_NEEDS = {RTHS_E_EXEC_CONFIG, "integrator", "INTEGRATOR record without a MODEL or FE_MODEL record"};
 static const rths_cfg_errdef E_INTEGRATOR_MISSING = {RTHS_E_INT_KIND, "integrator", "INTEGRATOR record: missing (with MODEL)"};
 static const rths_cfg_errdef E_COMP_SHORT = {RTHS_E_LINK_DECODE, "comp", "COMP record shorter than its layout"};
 static const rths_cfg_errdef E_COMP_LONG = {RTHS_E_LINK_DECODE, "comp", "COMP record longer than its layout"};
@@ -278,6 +331,181 @@ static const rths_cfg_errdef E_EXP_ACT__C_EST_NF = {RTHS_E_NONFINITE, "actuator[
 static const rths_cfg_errdef E_EXP_ACT__FORCE_SCALE_RG = {RTHS_E_RANGE, "actuator[].force_scale", "actuator[].force_scale: must be in (0, 1e+06]"};
 static const rths_cfg_errdef E_EXP_ACT__FORCE_SCALE_NF = {RTHS_E_NONFINITE, "actuator[].force_scale", "actuator[].force_scale: not a finite number"};
 static const rths_cfg_errdef E_EXP_ACT_CK0 = {RTHS_E_MODEL_EXP_DOF, "actuator[].between", "actuator[].between: actuator between a DOF and itself"};
+static const rths_cfg_errdef E_FE_MODEL__N_NODES_RG = {RTHS_E_FE_NODE, "fe.nodes", "fe.nodes: must be an integer in [1, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_MODEL__N_NODES_NF = {RTHS_E_NONFINITE, "fe.nodes", "fe.nodes: not a finite number"};
+static const rths_cfg_errdef E_FE_MODEL__N_NODES_CAP = {RTHS_E_CAPACITY, "fe.nodes", "fe.nodes: must be an integer in [1, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_MODEL__ALPHA_M_RG = {RTHS_E_FE_DAMPING, "fe.damping.alpha_m", "fe.damping.alpha_m: must be in [0, 1e+06] 1/s"};
+static const rths_cfg_errdef E_FE_MODEL__ALPHA_M_NF = {RTHS_E_NONFINITE, "fe.damping.alpha_m", "fe.damping.alpha_m: not a finite number"};
+static const rths_cfg_errdef E_FE_MODEL__BETA_K_INIT_RG = {RTHS_E_FE_DAMPING, "fe.damping.beta_k_init", "fe.damping.beta_k_init: must be in [0, 1000] s"};
+static const rths_cfg_errdef E_FE_MODEL__BETA_K_INIT_NF = {RTHS_E_NONFINITE, "fe.damping.beta_k_init", "fe.damping.beta_k_init: not a finite number"};
+static const rths_cfg_errdef E_FE_MODEL__ORDERING_RG = {RTHS_E_FE_NODE, "fe.solver.ordering", "fe.solver.ordering: must be one of auto, natural, rcm, nd"};
+static const rths_cfg_errdef E_FE_MODEL__ORDERING_NF = {RTHS_E_NONFINITE, "fe.solver.ordering", "fe.solver.ordering: not a finite number"};
+static const rths_cfg_errdef E_FE_MODEL__WEIGHTING_RG = {RTHS_E_FE_NODE, "fe.solver.weighting", "fe.solver.weighting: must be one of force, displacement"};
+static const rths_cfg_errdef E_FE_MODEL__WEIGHTING_NF = {RTHS_E_NONFINITE, "fe.solver.weighting", "fe.solver.weighting: not a finite number"};
+static const rths_cfg_errdef E_FE_MODEL__COMMIT_RG = {RTHS_E_FE_NODE, "fe.solver.commit", "fe.solver.commit: must be one of alpha, end"};
+static const rths_cfg_errdef E_FE_MODEL__COMMIT_NF = {RTHS_E_NONFINITE, "fe.solver.commit", "fe.solver.commit: not a finite number"};
+static const rths_cfg_errdef E_FE_MODEL__SOLVER_RG = {RTHS_E_FE_NODE, "fe.solver.path", "fe.solver.path: must be one of auto, dense, sparse"};
+static const rths_cfg_errdef E_FE_MODEL__SOLVER_NF = {RTHS_E_NONFINITE, "fe.solver.path", "fe.solver.path: not a finite number"};
+static const rths_cfg_errdef E_FE_MODEL__START_RG = {RTHS_E_FE_NODE, "fe.solver.start", "fe.solver.start: must be one of equilibrium, zero_accel"};
+static const rths_cfg_errdef E_FE_MODEL__START_NF = {RTHS_E_NONFINITE, "fe.solver.start", "fe.solver.start: not a finite number"};
+static const rths_cfg_errdef E_FE_NODE__X_RG = {RTHS_E_FE_NODE, "fe.nodes", "fe.nodes: must be in [-1e+06, 1e+06] m"};
+static const rths_cfg_errdef E_FE_NODE__X_NF = {RTHS_E_NONFINITE, "fe.nodes", "fe.nodes: not a finite number"};
+static const rths_cfg_errdef E_FE_NODE__Y_RG = {RTHS_E_FE_NODE, "fe.nodes", "fe.nodes: must be in [-1e+06, 1e+06] m"};
+static const rths_cfg_errdef E_FE_NODE__Y_NF = {RTHS_E_NONFINITE, "fe.nodes", "fe.nodes: not a finite number"};
+static const rths_cfg_errdef E_FE_NODE__FIX_RG = {RTHS_E_FE_NODE, "fe.fix", "fe.fix: must be an integer in [0, 7]"};
+static const rths_cfg_errdef E_FE_NODE__FIX_NF = {RTHS_E_NONFINITE, "fe.fix", "fe.fix: not a finite number"};
+static const rths_cfg_errdef E_FE_NODE__MX_RG = {RTHS_E_FE_MASS, "fe.mass", "fe.mass: must be in [0, 1e+12] kg"};
+static const rths_cfg_errdef E_FE_NODE__MX_NF = {RTHS_E_NONFINITE, "fe.mass", "fe.mass: not a finite number"};
+static const rths_cfg_errdef E_FE_NODE__MY_RG = {RTHS_E_FE_MASS, "fe.mass", "fe.mass: must be in [0, 1e+12] kg"};
+static const rths_cfg_errdef E_FE_NODE__MY_NF = {RTHS_E_NONFINITE, "fe.mass", "fe.mass: not a finite number"};
+static const rths_cfg_errdef E_FE_NODE__MR_RG = {RTHS_E_FE_MASS, "fe.mass", "fe.mass: must be in [0, 1e+12] kg*m^2"};
+static const rths_cfg_errdef E_FE_NODE__MR_NF = {RTHS_E_NONFINITE, "fe.mass", "fe.mass: not a finite number"};
+static const rths_cfg_errdef E_FE_MPC__KIND_RG = {RTHS_E_FE_CONSTRAINT, "fe.equal_dof", "fe.equal_dof: must be one of equal_dof, rigid_diaphragm"};
+static const rths_cfg_errdef E_FE_MPC__KIND_NF = {RTHS_E_NONFINITE, "fe.equal_dof", "fe.equal_dof: not a finite number"};
+static const rths_cfg_errdef E_FE_MPC__RETAINED_RG = {RTHS_E_FE_CONSTRAINT, "fe.equal_dof", "fe.equal_dof: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_MPC__RETAINED_NF = {RTHS_E_NONFINITE, "fe.equal_dof", "fe.equal_dof: not a finite number"};
+static const rths_cfg_errdef E_FE_MPC__RETAINED_CAP = {RTHS_E_CAPACITY, "fe.equal_dof", "fe.equal_dof: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_MPC__CONSTRAINED_RG = {RTHS_E_FE_CONSTRAINT, "fe.equal_dof", "fe.equal_dof: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_MPC__CONSTRAINED_NF = {RTHS_E_NONFINITE, "fe.equal_dof", "fe.equal_dof: not a finite number"};
+static const rths_cfg_errdef E_FE_MPC__CONSTRAINED_CAP = {RTHS_E_CAPACITY, "fe.equal_dof", "fe.equal_dof: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_MPC__DOFS_RG = {RTHS_E_FE_CONSTRAINT, "fe.equal_dof", "fe.equal_dof: must be an integer in [0, 7]"};
+static const rths_cfg_errdef E_FE_MPC__DOFS_NF = {RTHS_E_NONFINITE, "fe.equal_dof", "fe.equal_dof: not a finite number"};
+static const rths_cfg_errdef E_FE_MATERIAL__TYPE_RG = {RTHS_E_MAT_TYPE, "fe.materials[].type", "fe.materials[].type: must be one of Elastic, ElasticPP, Steel01, Steel02, Concrete01, Hysteretic, Hysteretic2, BoucWen, SAWS, Viscous, Maxwell"};
+static const rths_cfg_errdef E_FE_MATERIAL__TYPE_NF = {RTHS_E_NONFINITE, "fe.materials[].type", "fe.materials[].type: not a finite number"};
+static const rths_cfg_errdef E_FE_MATERIAL__N_RG = {RTHS_E_MAT_PARAM, "fe.materials[].params", "fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]"};
+static const rths_cfg_errdef E_FE_MATERIAL__N_NF = {RTHS_E_NONFINITE, "fe.materials[].params", "fe.materials[].params: not a finite number"};
+static const rths_cfg_errdef E_FE_MATERIAL__N_CAP = {RTHS_E_CAPACITY, "fe.materials[].params", "fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]"};
+static const rths_cfg_errdef E_FE_MATERIAL__P_RG = {RTHS_E_MAT_PARAM, "fe.materials[].params", "fe.materials[].params: must be in [-1e+15, 1e+15]"};
+static const rths_cfg_errdef E_FE_MATERIAL__P_NF = {RTHS_E_NONFINITE, "fe.materials[].params", "fe.materials[].params: not a finite number"};
+static const rths_cfg_errdef E_FE_SECTION__NO_CENTROID_RG = {RTHS_E_FE_SECTION, "fe.sections[].no_centroid", "fe.sections[].no_centroid: must be true or false (1 or 0)"};
+static const rths_cfg_errdef E_FE_SECTION__NO_CENTROID_NF = {RTHS_E_NONFINITE, "fe.sections[].no_centroid", "fe.sections[].no_centroid: not a finite number"};
+static const rths_cfg_errdef E_FE_SECTION__FIRST_PART_RG = {RTHS_E_FE_SECTION, "fe.sections[]", "fe.sections[]: must be an integer in [0, RTHS_FE_MAX_SEC_PARTS]"};
+static const rths_cfg_errdef E_FE_SECTION__FIRST_PART_NF = {RTHS_E_NONFINITE, "fe.sections[]", "fe.sections[]: not a finite number"};
+static const rths_cfg_errdef E_FE_SECTION__FIRST_PART_CAP = {RTHS_E_CAPACITY, "fe.sections[]", "fe.sections[]: must be an integer in [0, RTHS_FE_MAX_SEC_PARTS]"};
+static const rths_cfg_errdef E_FE_SECTION__N_PARTS_RG = {RTHS_E_FE_SECTION, "fe.sections[]", "fe.sections[]: must be an integer in [0, RTHS_FE_MAX_SEC_PARTS]"};
+static const rths_cfg_errdef E_FE_SECTION__N_PARTS_NF = {RTHS_E_NONFINITE, "fe.sections[]", "fe.sections[]: not a finite number"};
+static const rths_cfg_errdef E_FE_SECTION__N_PARTS_CAP = {RTHS_E_CAPACITY, "fe.sections[]", "fe.sections[]: must be an integer in [0, RTHS_FE_MAX_SEC_PARTS]"};
+static const rths_cfg_errdef E_FE_PART__KIND_RG = {RTHS_E_SEC_PARAM, "fe.sections[].patches", "fe.sections[].patches: must be one of rect, quad, straight, fiber"};
+static const rths_cfg_errdef E_FE_PART__KIND_NF = {RTHS_E_NONFINITE, "fe.sections[].patches", "fe.sections[].patches: not a finite number"};
+static const rths_cfg_errdef E_FE_PART__MATERIAL_RG = {RTHS_E_SEC_MAT, "fe.sections[].patches", "fe.sections[].patches: must be an integer in [0, RTHS_FE_MAX_MATS]"};
+static const rths_cfg_errdef E_FE_PART__MATERIAL_NF = {RTHS_E_NONFINITE, "fe.sections[].patches", "fe.sections[].patches: not a finite number"};
+static const rths_cfg_errdef E_FE_PART__MATERIAL_CAP = {RTHS_E_CAPACITY, "fe.sections[].patches", "fe.sections[].patches: must be an integer in [0, RTHS_FE_MAX_MATS]"};
+static const rths_cfg_errdef E_FE_PART__N1_RG = {RTHS_E_SEC_PARAM, "fe.sections[].patches", "fe.sections[].patches: must be an integer in [0, 100000]"};
+static const rths_cfg_errdef E_FE_PART__N1_NF = {RTHS_E_NONFINITE, "fe.sections[].patches", "fe.sections[].patches: not a finite number"};
+static const rths_cfg_errdef E_FE_PART__N2_RG = {RTHS_E_SEC_PARAM, "fe.sections[].patches", "fe.sections[].patches: must be an integer in [0, 100000]"};
+static const rths_cfg_errdef E_FE_PART__N2_NF = {RTHS_E_NONFINITE, "fe.sections[].patches", "fe.sections[].patches: not a finite number"};
+static const rths_cfg_errdef E_FE_PART__AREA_RG = {RTHS_E_SEC_PARAM, "fe.sections[].layers", "fe.sections[].layers: must be in [0, 1e+06] m^2"};
+static const rths_cfg_errdef E_FE_PART__AREA_NF = {RTHS_E_NONFINITE, "fe.sections[].layers", "fe.sections[].layers: not a finite number"};
+static const rths_cfg_errdef E_FE_PART__V_RG = {RTHS_E_SEC_PARAM, "fe.sections[].patches", "fe.sections[].patches: must be in [-1e+06, 1e+06] m"};
+static const rths_cfg_errdef E_FE_PART__V_NF = {RTHS_E_NONFINITE, "fe.sections[].patches", "fe.sections[].patches: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__TYPE_RG = {RTHS_E_FE_ELEM_TYPE, "fe.elements[].type", "fe.elements[].type: must be one of elasticBeamColumn, zeroLength, dispBeamColumn, forceBeamColumn, truss, twoNodeLink"};
+static const rths_cfg_errdef E_FE_ELEMENT__TYPE_NF = {RTHS_E_NONFINITE, "fe.elements[].type", "fe.elements[].type: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__NODE_I_RG = {RTHS_E_FE_NODE, "fe.elements[].nodes", "fe.elements[].nodes: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_ELEMENT__NODE_I_NF = {RTHS_E_NONFINITE, "fe.elements[].nodes", "fe.elements[].nodes: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__NODE_I_CAP = {RTHS_E_CAPACITY, "fe.elements[].nodes", "fe.elements[].nodes: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_ELEMENT__NODE_J_RG = {RTHS_E_FE_NODE, "fe.elements[].nodes", "fe.elements[].nodes: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_ELEMENT__NODE_J_NF = {RTHS_E_NONFINITE, "fe.elements[].nodes", "fe.elements[].nodes: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__NODE_J_CAP = {RTHS_E_CAPACITY, "fe.elements[].nodes", "fe.elements[].nodes: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_ELEMENT__TRANSF_RG = {RTHS_E_FE_ELEM_TRANSF, "fe.elements[].transf", "fe.elements[].transf: must be one of none, Linear, PDelta, Corotational"};
+static const rths_cfg_errdef E_FE_ELEMENT__TRANSF_NF = {RTHS_E_NONFINITE, "fe.elements[].transf", "fe.elements[].transf: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__INTEG_RG = {RTHS_E_FE_ELEM_TRANSF, "fe.elements[].integration", "fe.elements[].integration: must be one of none, Legendre, Lobatto"};
+static const rths_cfg_errdef E_FE_ELEMENT__INTEG_NF = {RTHS_E_NONFINITE, "fe.elements[].integration", "fe.elements[].integration: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__N_IP_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].points", "fe.elements[].points: must be an integer in [0, RTHS_FE_MAX_IP]"};
+static const rths_cfg_errdef E_FE_ELEMENT__N_IP_NF = {RTHS_E_NONFINITE, "fe.elements[].points", "fe.elements[].points: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__N_IP_CAP = {RTHS_E_CAPACITY, "fe.elements[].points", "fe.elements[].points: must be an integer in [0, RTHS_FE_MAX_IP]"};
+static const rths_cfg_errdef E_FE_ELEMENT__SECTION_RG = {RTHS_E_FE_ELEM_MAT, "fe.elements[].section", "fe.elements[].section: must be an integer in [0, RTHS_FE_MAX_SECS]"};
+static const rths_cfg_errdef E_FE_ELEMENT__SECTION_NF = {RTHS_E_NONFINITE, "fe.elements[].section", "fe.elements[].section: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__SECTION_CAP = {RTHS_E_CAPACITY, "fe.elements[].section", "fe.elements[].section: must be an integer in [0, RTHS_FE_MAX_SECS]"};
+static const rths_cfg_errdef E_FE_ELEMENT__N_DIR_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].dirs", "fe.elements[].dirs: must be an integer in [0, 3]"};
+static const rths_cfg_errdef E_FE_ELEMENT__N_DIR_NF = {RTHS_E_NONFINITE, "fe.elements[].dirs", "fe.elements[].dirs: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__DIR_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].dirs", "fe.elements[].dirs: must be in [0, 3]"};
+static const rths_cfg_errdef E_FE_ELEMENT__DIR_NF = {RTHS_E_NONFINITE, "fe.elements[].dirs", "fe.elements[].dirs: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__MAT_RG = {RTHS_E_FE_ELEM_MAT, "fe.elements[].materials", "fe.elements[].materials: must be in [0, RTHS_FE_MAX_MATS]"};
+static const rths_cfg_errdef E_FE_ELEMENT__MAT_NF = {RTHS_E_NONFINITE, "fe.elements[].materials", "fe.elements[].materials: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__MAT_CAP = {RTHS_E_CAPACITY, "fe.elements[].materials", "fe.elements[].materials: must be in [0, RTHS_FE_MAX_MATS]"};
+static const rths_cfg_errdef E_FE_ELEMENT__FLAGS_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].do_rayleigh", "fe.elements[].do_rayleigh: must be an integer in [0, 7]"};
+static const rths_cfg_errdef E_FE_ELEMENT__FLAGS_NF = {RTHS_E_NONFINITE, "fe.elements[].do_rayleigh", "fe.elements[].do_rayleigh: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__MAX_ITER_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].iterations", "fe.elements[].iterations: must be an integer in [0, RTHS_FE_FB_MAX_ITER]"};
+static const rths_cfg_errdef E_FE_ELEMENT__MAX_ITER_NF = {RTHS_E_NONFINITE, "fe.elements[].iterations", "fe.elements[].iterations: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__MAX_ITER_CAP = {RTHS_E_CAPACITY, "fe.elements[].iterations", "fe.elements[].iterations: must be an integer in [0, RTHS_FE_FB_MAX_ITER]"};
+static const rths_cfg_errdef E_FE_ELEMENT__A_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].A", "fe.elements[].A: must be in [0, 1e+06] m^2"};
+static const rths_cfg_errdef E_FE_ELEMENT__A_NF = {RTHS_E_NONFINITE, "fe.elements[].A", "fe.elements[].A: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__E_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].E", "fe.elements[].E: must be in [0, 1e+15] Pa"};
+static const rths_cfg_errdef E_FE_ELEMENT__E_NF = {RTHS_E_NONFINITE, "fe.elements[].E", "fe.elements[].E: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__I_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].Iz", "fe.elements[].Iz: must be in [0, 1e+06] m^4"};
+static const rths_cfg_errdef E_FE_ELEMENT__I_NF = {RTHS_E_NONFINITE, "fe.elements[].Iz", "fe.elements[].Iz: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__ORIENT_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].orient", "fe.elements[].orient: must be in [-1e+06, 1e+06]"};
+static const rths_cfg_errdef E_FE_ELEMENT__ORIENT_NF = {RTHS_E_NONFINITE, "fe.elements[].orient", "fe.elements[].orient: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__SHEAR_DIST_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].shear_dist", "fe.elements[].shear_dist: must be in [0, 1]"};
+static const rths_cfg_errdef E_FE_ELEMENT__SHEAR_DIST_NF = {RTHS_E_NONFINITE, "fe.elements[].shear_dist", "fe.elements[].shear_dist: not a finite number"};
+static const rths_cfg_errdef E_FE_ELEMENT__TOL_RG = {RTHS_E_FE_ELEM_PARAM, "fe.elements[].tolerance", "fe.elements[].tolerance: must be in [0, 1e+12] N*m"};
+static const rths_cfg_errdef E_FE_ELEMENT__TOL_NF = {RTHS_E_NONFINITE, "fe.elements[].tolerance", "fe.elements[].tolerance: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__KIND_RG = {RTHS_E_FE_LOAD, "fe.time_series[].type", "fe.time_series[].type: must be one of Constant, Linear, Path, Trig"};
+static const rths_cfg_errdef E_FE_SERIES__KIND_NF = {RTHS_E_NONFINITE, "fe.time_series[].type", "fe.time_series[].type: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__FACTOR_RG = {RTHS_E_FE_LOAD, "fe.time_series[].factor", "fe.time_series[].factor: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_FE_SERIES__FACTOR_NF = {RTHS_E_NONFINITE, "fe.time_series[].factor", "fe.time_series[].factor: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__T_START_RG = {RTHS_E_FE_LOAD, "fe.time_series[].start_time", "fe.time_series[].start_time: must be in [0, 1e+06] s"};
+static const rths_cfg_errdef E_FE_SERIES__T_START_NF = {RTHS_E_NONFINITE, "fe.time_series[].start_time", "fe.time_series[].start_time: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__DT_RG = {RTHS_E_FE_LOAD, "fe.time_series[].dt", "fe.time_series[].dt: must be in [0, 1000] s"};
+static const rths_cfg_errdef E_FE_SERIES__DT_NF = {RTHS_E_NONFINITE, "fe.time_series[].dt", "fe.time_series[].dt: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__PERIOD_RG = {RTHS_E_FE_LOAD, "fe.time_series[].period", "fe.time_series[].period: must be in [0, 1e+06] s"};
+static const rths_cfg_errdef E_FE_SERIES__PERIOD_NF = {RTHS_E_NONFINITE, "fe.time_series[].period", "fe.time_series[].period: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__T_END_RG = {RTHS_E_FE_LOAD, "fe.time_series[].end", "fe.time_series[].end: must be in [0, 1e+09] s"};
+static const rths_cfg_errdef E_FE_SERIES__T_END_NF = {RTHS_E_NONFINITE, "fe.time_series[].end", "fe.time_series[].end: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__SHIFT_RG = {RTHS_E_FE_LOAD, "fe.time_series[].shift", "fe.time_series[].shift: must be in [-1000, 1000]"};
+static const rths_cfg_errdef E_FE_SERIES__SHIFT_NF = {RTHS_E_NONFINITE, "fe.time_series[].shift", "fe.time_series[].shift: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__COUNT_RG = {RTHS_E_FE_LOAD, "fe.time_series[].values", "fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]"};
+static const rths_cfg_errdef E_FE_SERIES__COUNT_NF = {RTHS_E_NONFINITE, "fe.time_series[].values", "fe.time_series[].values: not a finite number"};
+static const rths_cfg_errdef E_FE_SERIES__COUNT_CAP = {RTHS_E_CAPACITY, "fe.time_series[].values", "fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]"};
+static const rths_cfg_errdef E_FE_SERIES__VALUES_RG = {RTHS_E_FE_LOAD, "fe.time_series[].values", "fe.time_series[].values: must be in [-1e+12, 1e+12]"};
+static const rths_cfg_errdef E_FE_SERIES__VALUES_NF = {RTHS_E_NONFINITE, "fe.time_series[].values", "fe.time_series[].values: not a finite number"};
+static const rths_cfg_errdef E_FE_EXCITE__DIR_RG = {RTHS_E_FE_LOAD, "fe.excitation[].direction", "fe.excitation[].direction: must be an integer in [1, 3]"};
+static const rths_cfg_errdef E_FE_EXCITE__DIR_NF = {RTHS_E_NONFINITE, "fe.excitation[].direction", "fe.excitation[].direction: not a finite number"};
+static const rths_cfg_errdef E_FE_EXCITE__SERIES_RG = {RTHS_E_FE_LOAD, "fe.excitation[].series", "fe.excitation[].series: must be an integer in [0, RTHS_FE_MAX_SERIES]"};
+static const rths_cfg_errdef E_FE_EXCITE__SERIES_NF = {RTHS_E_NONFINITE, "fe.excitation[].series", "fe.excitation[].series: not a finite number"};
+static const rths_cfg_errdef E_FE_EXCITE__SERIES_CAP = {RTHS_E_CAPACITY, "fe.excitation[].series", "fe.excitation[].series: must be an integer in [0, RTHS_FE_MAX_SERIES]"};
+static const rths_cfg_errdef E_FE_EXCITE__FACTOR_RG = {RTHS_E_FE_LOAD, "fe.excitation[].factor", "fe.excitation[].factor: must be in [-1e+06, 1e+06]"};
+static const rths_cfg_errdef E_FE_EXCITE__FACTOR_NF = {RTHS_E_NONFINITE, "fe.excitation[].factor", "fe.excitation[].factor: not a finite number"};
+static const rths_cfg_errdef E_FE_PATTERN__SERIES_RG = {RTHS_E_FE_LOAD, "fe.patterns[].series", "fe.patterns[].series: must be an integer in [0, RTHS_FE_MAX_SERIES]"};
+static const rths_cfg_errdef E_FE_PATTERN__SERIES_NF = {RTHS_E_NONFINITE, "fe.patterns[].series", "fe.patterns[].series: not a finite number"};
+static const rths_cfg_errdef E_FE_PATTERN__SERIES_CAP = {RTHS_E_CAPACITY, "fe.patterns[].series", "fe.patterns[].series: must be an integer in [0, RTHS_FE_MAX_SERIES]"};
+static const rths_cfg_errdef E_FE_PATTERN__N_LOADS_RG = {RTHS_E_FE_LOAD, "fe.patterns[].loads", "fe.patterns[].loads: must be an integer in [0, RTHS_FE_MAX_NODAL_LOADS]"};
+static const rths_cfg_errdef E_FE_PATTERN__N_LOADS_NF = {RTHS_E_NONFINITE, "fe.patterns[].loads", "fe.patterns[].loads: not a finite number"};
+static const rths_cfg_errdef E_FE_PATTERN__N_LOADS_CAP = {RTHS_E_CAPACITY, "fe.patterns[].loads", "fe.patterns[].loads: must be an integer in [0, RTHS_FE_MAX_NODAL_LOADS]"};
+static const rths_cfg_errdef E_FE_LOAD__NODE_RG = {RTHS_E_FE_NODE, "fe.patterns[].loads", "fe.patterns[].loads: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_LOAD__NODE_NF = {RTHS_E_NONFINITE, "fe.patterns[].loads", "fe.patterns[].loads: not a finite number"};
+static const rths_cfg_errdef E_FE_LOAD__NODE_CAP = {RTHS_E_CAPACITY, "fe.patterns[].loads", "fe.patterns[].loads: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_LOAD__FX_RG = {RTHS_E_FE_LOAD, "fe.patterns[].loads", "fe.patterns[].loads: must be in [-1e+12, 1e+12] N"};
+static const rths_cfg_errdef E_FE_LOAD__FX_NF = {RTHS_E_NONFINITE, "fe.patterns[].loads", "fe.patterns[].loads: not a finite number"};
+static const rths_cfg_errdef E_FE_LOAD__FY_RG = {RTHS_E_FE_LOAD, "fe.patterns[].loads", "fe.patterns[].loads: must be in [-1e+12, 1e+12] N"};
+static const rths_cfg_errdef E_FE_LOAD__FY_NF = {RTHS_E_NONFINITE, "fe.patterns[].loads", "fe.patterns[].loads: not a finite number"};
+static const rths_cfg_errdef E_FE_LOAD__MZ_RG = {RTHS_E_FE_LOAD, "fe.patterns[].loads", "fe.patterns[].loads: must be in [-1e+12, 1e+12] N*m"};
+static const rths_cfg_errdef E_FE_LOAD__MZ_NF = {RTHS_E_NONFINITE, "fe.patterns[].loads", "fe.patterns[].loads: not a finite number"};
+static const rths_cfg_errdef E_FE_RECORDER__KIND_RG = {RTHS_E_FE_RECORDER, "fe.recorders[].kind", "fe.recorders[].kind: must be one of node_disp, node_vel, node_accel, element_force, element_deformation, element_basic_force, section_force, section_deformation, reaction"};
+static const rths_cfg_errdef E_FE_RECORDER__KIND_NF = {RTHS_E_NONFINITE, "fe.recorders[].kind", "fe.recorders[].kind: not a finite number"};
+static const rths_cfg_errdef E_FE_RECORDER__INDEX_RG = {RTHS_E_FE_RECORDER, "fe.recorders[].node", "fe.recorders[].node: must be an integer in [0, RTHS_FE_MAX_NODES + RTHS_FE_MAX_ELEMS]"};
+static const rths_cfg_errdef E_FE_RECORDER__INDEX_NF = {RTHS_E_NONFINITE, "fe.recorders[].node", "fe.recorders[].node: not a finite number"};
+static const rths_cfg_errdef E_FE_RECORDER__COMP_RG = {RTHS_E_FE_RECORDER, "fe.recorders[].dof", "fe.recorders[].dof: must be an integer in [0, 5]"};
+static const rths_cfg_errdef E_FE_RECORDER__COMP_NF = {RTHS_E_NONFINITE, "fe.recorders[].dof", "fe.recorders[].dof: not a finite number"};
+static const rths_cfg_errdef E_FE_RECORDER__IP_RG = {RTHS_E_FE_RECORDER, "fe.recorders[].section", "fe.recorders[].section: must be an integer in [0, RTHS_FE_MAX_IP]"};
+static const rths_cfg_errdef E_FE_RECORDER__IP_NF = {RTHS_E_NONFINITE, "fe.recorders[].section", "fe.recorders[].section: not a finite number"};
+static const rths_cfg_errdef E_FE_RECORDER__IP_CAP = {RTHS_E_CAPACITY, "fe.recorders[].section", "fe.recorders[].section: must be an integer in [0, RTHS_FE_MAX_IP]"};
+static const rths_cfg_errdef E_FE_ACT__N_TERMS_RG = {RTHS_E_FE_ACTUATOR, "fe.actuators[].dofs", "fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]"};
+static const rths_cfg_errdef E_FE_ACT__N_TERMS_NF = {RTHS_E_NONFINITE, "fe.actuators[].dofs", "fe.actuators[].dofs: not a finite number"};
+static const rths_cfg_errdef E_FE_ACT__N_TERMS_CAP = {RTHS_E_CAPACITY, "fe.actuators[].dofs", "fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]"};
+static const rths_cfg_errdef E_FE_ACT__NODE_RG = {RTHS_E_FE_NODE, "fe.actuators[].dofs", "fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_ACT__NODE_NF = {RTHS_E_NONFINITE, "fe.actuators[].dofs", "fe.actuators[].dofs: not a finite number"};
+static const rths_cfg_errdef E_FE_ACT__NODE_CAP = {RTHS_E_CAPACITY, "fe.actuators[].dofs", "fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]"};
+static const rths_cfg_errdef E_FE_ACT__COMP_RG = {RTHS_E_FE_ACTUATOR, "fe.actuators[].dofs", "fe.actuators[].dofs: must be an integer in [0, 2]"};
+static const rths_cfg_errdef E_FE_ACT__COMP_NF = {RTHS_E_NONFINITE, "fe.actuators[].dofs", "fe.actuators[].dofs: not a finite number"};
+static const rths_cfg_errdef E_FE_ACT__W_RG = {RTHS_E_FE_ACTUATOR, "fe.actuators[].dofs", "fe.actuators[].dofs: must be in [-1e+06, 1e+06]"};
+static const rths_cfg_errdef E_FE_ACT__W_NF = {RTHS_E_NONFINITE, "fe.actuators[].dofs", "fe.actuators[].dofs: not a finite number"};
+static const rths_cfg_errdef E_FE_ACT__K_EST_RG = {RTHS_E_FE_ACTUATOR, "fe.actuators[].k_est", "fe.actuators[].k_est: must be in [0, 1e+12] N/m"};
+static const rths_cfg_errdef E_FE_ACT__K_EST_NF = {RTHS_E_NONFINITE, "fe.actuators[].k_est", "fe.actuators[].k_est: not a finite number"};
+static const rths_cfg_errdef E_FE_ACT__C_EST_RG = {RTHS_E_FE_ACTUATOR, "fe.actuators[].c_est", "fe.actuators[].c_est: must be in [0, 1e+12] N*s/m"};
+static const rths_cfg_errdef E_FE_ACT__C_EST_NF = {RTHS_E_NONFINITE, "fe.actuators[].c_est", "fe.actuators[].c_est: not a finite number"};
+static const rths_cfg_errdef E_FE_ACT__FORCE_SCALE_RG = {RTHS_E_FE_ACTUATOR, "fe.actuators[].force_scale", "fe.actuators[].force_scale: must be in (0, 1e+06]"};
+static const rths_cfg_errdef E_FE_ACT__FORCE_SCALE_NF = {RTHS_E_NONFINITE, "fe.actuators[].force_scale", "fe.actuators[].force_scale: not a finite number"};
 static const rths_cfg_errdef E_INTEGRATOR__KIND_RG = {RTHS_E_INT_KIND, "integrator.kind", "integrator.kind: must be one of cr, kr-alpha, mkr-alpha, newmark-modified, newmark-explicit"};
 static const rths_cfg_errdef E_INTEGRATOR__KIND_NF = {RTHS_E_NONFINITE, "integrator.kind", "integrator.kind: not a finite number"};
 static const rths_cfg_errdef E_INTEGRATOR__RHO_INF_RG = {RTHS_E_INT_RHO, "integrator.rho_inf", "integrator.rho_inf: must be in [0, 1]"};
@@ -1284,6 +1512,733 @@ static rths_status dec_exp_act(const rths_cfg *c, rths_cfg_err *err, const uint8
   r->force_scale = (double)v;
   if (k != nd) return fail(err, &E_EXP_ACT_LONG, idx);
   if (!((double)r->dof_i != (double)r->dof_j)) return fail(err, &E_EXP_ACT_CK0, idx);
+  return RTHS_OK;
+}
+
+/* 0x0050 FE_MODEL */
+static rths_status dec_fe_model(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_model *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_MODEL_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__N_NODES_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_MODEL__N_NODES_RG, idx);
+  if (v < 1.0) return fail(err, &E_FE_MODEL__N_NODES_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_NODES)) return fail(err, &E_FE_MODEL__N_NODES_CAP, idx);
+  r->n_nodes = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__ALPHA_M_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_MODEL__ALPHA_M_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_MODEL__ALPHA_M_RG, idx);
+  r->alpha_m = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__BETA_K_INIT_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_MODEL__BETA_K_INIT_RG, idx);
+  if (v > 1000.0) return fail(err, &E_FE_MODEL__BETA_K_INIT_RG, idx);
+  r->beta_k_init = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__ORDERING_NF, idx);
+  if (v != 0.0 && v != 1.0 && v != 2.0 && v != 3.0) return fail(err, &E_FE_MODEL__ORDERING_RG, idx);
+  r->ordering = (rths_cfg_enum_fe_order)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__WEIGHTING_NF, idx);
+  if (v != 0.0 && v != 1.0) return fail(err, &E_FE_MODEL__WEIGHTING_RG, idx);
+  r->weighting = (rths_cfg_enum_fe_weighting)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__COMMIT_NF, idx);
+  if (v != 0.0 && v != 1.0) return fail(err, &E_FE_MODEL__COMMIT_RG, idx);
+  r->commit = (rths_cfg_enum_fe_commit)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__SOLVER_NF, idx);
+  if (v != 0.0 && v != 1.0 && v != 2.0) return fail(err, &E_FE_MODEL__SOLVER_RG, idx);
+  r->solver = (rths_cfg_enum_fe_solver)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MODEL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MODEL__START_NF, idx);
+  if (v != 0.0 && v != 1.0) return fail(err, &E_FE_MODEL__START_RG, idx);
+  r->start = (rths_cfg_enum_fe_start)v;
+  if (k != nd) return fail(err, &E_FE_MODEL_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0051 FE_NODE */
+static rths_status dec_fe_node(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_node *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_NODE_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_NODE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_NODE__X_NF, idx);
+  if (v < -1000000.0) return fail(err, &E_FE_NODE__X_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_NODE__X_RG, idx);
+  r->x = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_NODE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_NODE__Y_NF, idx);
+  if (v < -1000000.0) return fail(err, &E_FE_NODE__Y_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_NODE__Y_RG, idx);
+  r->y = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_NODE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_NODE__FIX_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_NODE__FIX_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_NODE__FIX_RG, idx);
+  if (v > 7.0) return fail(err, &E_FE_NODE__FIX_RG, idx);
+  r->fix = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_NODE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_NODE__MX_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_NODE__MX_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_NODE__MX_RG, idx);
+  r->mx = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_NODE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_NODE__MY_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_NODE__MY_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_NODE__MY_RG, idx);
+  r->my = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_NODE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_NODE__MR_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_NODE__MR_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_NODE__MR_RG, idx);
+  r->mr = (double)v;
+  if (k != nd) return fail(err, &E_FE_NODE_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0052 FE_MPC */
+static rths_status dec_fe_mpc(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_mpc *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_MPC_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_MPC_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MPC__KIND_NF, idx);
+  if (v != 1.0 && v != 2.0) return fail(err, &E_FE_MPC__KIND_RG, idx);
+  r->kind = (rths_cfg_enum_fe_mpc)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MPC_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MPC__RETAINED_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_MPC__RETAINED_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_MPC__RETAINED_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_NODES)) return fail(err, &E_FE_MPC__RETAINED_CAP, idx);
+  r->retained = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MPC_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MPC__CONSTRAINED_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_MPC__CONSTRAINED_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_MPC__CONSTRAINED_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_NODES)) return fail(err, &E_FE_MPC__CONSTRAINED_CAP, idx);
+  r->constrained = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MPC_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MPC__DOFS_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_MPC__DOFS_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_MPC__DOFS_RG, idx);
+  if (v > 7.0) return fail(err, &E_FE_MPC__DOFS_RG, idx);
+  r->dofs = (uint32_t)v;
+  if (k != nd) return fail(err, &E_FE_MPC_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0053 FE_MATERIAL */
+static rths_status dec_fe_material(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_material *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_MATERIAL_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_MATERIAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MATERIAL__TYPE_NF, idx);
+  if (v != 1.0 && v != 2.0 && v != 3.0 && v != 4.0 && v != 5.0 && v != 6.0 && v != 7.0 && v != 8.0 && v != 9.0 && v != 10.0 && v != 11.0) return fail(err, &E_FE_MATERIAL__TYPE_RG, idx);
+  r->type = (rths_cfg_enum_fe_mat)v;
+  if (k + 1u > nd) return fail(err, &E_FE_MATERIAL_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_MATERIAL__N_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_MATERIAL__N_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_MATERIAL__N_RG, idx);
+  if (v > (double)(RTHS_MAT_MAX_PARAMS)) return fail(err, &E_FE_MATERIAL__N_CAP, idx);
+  r->n = (uint32_t)v;
+  {
+    const uint32_t cnt = (uint32_t)r->n;
+    if (cnt > nd - k) return fail(err, &E_FE_MATERIAL_SHORT, idx);
+    r->p.p = p + 8u * k;
+    r->p.d = NULL;
+    r->p.n = cnt;
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_MATERIAL__P_NF, idx);
+      if (v < -1000000000000000.0) return fail(err, &E_FE_MATERIAL__P_RG, idx);
+      if (v > 1000000000000000.0) return fail(err, &E_FE_MATERIAL__P_RG, idx);
+    }
+    k += cnt;
+  }
+  if (k != nd) return fail(err, &E_FE_MATERIAL_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0054 FE_SECTION */
+static rths_status dec_fe_section(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_section *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_SECTION_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_SECTION_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SECTION__NO_CENTROID_NF, idx);
+  if (v != 0.0 && v != 1.0) return fail(err, &E_FE_SECTION__NO_CENTROID_RG, idx);
+  r->no_centroid = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SECTION_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SECTION__FIRST_PART_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_SECTION__FIRST_PART_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_SECTION__FIRST_PART_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_SEC_PARTS)) return fail(err, &E_FE_SECTION__FIRST_PART_CAP, idx);
+  r->first_part = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SECTION_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SECTION__N_PARTS_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_SECTION__N_PARTS_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_SECTION__N_PARTS_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_SEC_PARTS)) return fail(err, &E_FE_SECTION__N_PARTS_CAP, idx);
+  r->n_parts = (uint32_t)v;
+  if (k != nd) return fail(err, &E_FE_SECTION_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0055 FE_PART */
+static rths_status dec_fe_part(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_part *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_PART_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_PART_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_PART__KIND_NF, idx);
+  if (v != 1.0 && v != 2.0 && v != 3.0 && v != 4.0) return fail(err, &E_FE_PART__KIND_RG, idx);
+  r->kind = (rths_cfg_enum_fe_part)v;
+  if (k + 1u > nd) return fail(err, &E_FE_PART_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_PART__MATERIAL_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_PART__MATERIAL_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_PART__MATERIAL_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_MATS)) return fail(err, &E_FE_PART__MATERIAL_CAP, idx);
+  r->material = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_PART_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_PART__N1_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_PART__N1_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_PART__N1_RG, idx);
+  if (v > 100000.0) return fail(err, &E_FE_PART__N1_RG, idx);
+  r->n1 = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_PART_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_PART__N2_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_PART__N2_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_PART__N2_RG, idx);
+  if (v > 100000.0) return fail(err, &E_FE_PART__N2_RG, idx);
+  r->n2 = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_PART_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_PART__AREA_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_PART__AREA_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_PART__AREA_RG, idx);
+  r->area = (double)v;
+  {
+    const uint32_t cnt = 8;
+    if (cnt > nd - k) return fail(err, &E_FE_PART_SHORT, idx);
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_PART__V_NF, idx);
+      if (v < -1000000.0) return fail(err, &E_FE_PART__V_RG, idx);
+      if (v > 1000000.0) return fail(err, &E_FE_PART__V_RG, idx);
+      r->v[e] = v;
+    }
+    k += cnt;
+  }
+  if (k != nd) return fail(err, &E_FE_PART_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0056 FE_ELEMENT */
+static rths_status dec_fe_element(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_element *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__TYPE_NF, idx);
+  if (v != 1.0 && v != 2.0 && v != 3.0 && v != 4.0 && v != 5.0 && v != 6.0) return fail(err, &E_FE_ELEMENT__TYPE_RG, idx);
+  r->type = (rths_cfg_enum_fe_elem)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__NODE_I_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ELEMENT__NODE_I_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__NODE_I_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_NODES)) return fail(err, &E_FE_ELEMENT__NODE_I_CAP, idx);
+  r->node_i = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__NODE_J_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ELEMENT__NODE_J_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__NODE_J_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_NODES)) return fail(err, &E_FE_ELEMENT__NODE_J_CAP, idx);
+  r->node_j = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__TRANSF_NF, idx);
+  if (v != 0.0 && v != 1.0 && v != 2.0 && v != 3.0) return fail(err, &E_FE_ELEMENT__TRANSF_RG, idx);
+  r->transf = (rths_cfg_enum_fe_transf)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__INTEG_NF, idx);
+  if (v != 0.0 && v != 1.0 && v != 2.0) return fail(err, &E_FE_ELEMENT__INTEG_RG, idx);
+  r->integ = (rths_cfg_enum_fe_integ)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__N_IP_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ELEMENT__N_IP_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__N_IP_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_IP)) return fail(err, &E_FE_ELEMENT__N_IP_CAP, idx);
+  r->n_ip = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__SECTION_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ELEMENT__SECTION_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__SECTION_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_SECS)) return fail(err, &E_FE_ELEMENT__SECTION_CAP, idx);
+  r->section = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__N_DIR_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ELEMENT__N_DIR_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__N_DIR_RG, idx);
+  if (v > 3.0) return fail(err, &E_FE_ELEMENT__N_DIR_RG, idx);
+  r->n_dir = (uint32_t)v;
+  {
+    const uint32_t cnt = 3;
+    if (cnt > nd - k) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__DIR_NF, idx);
+      if (v < 0.0) return fail(err, &E_FE_ELEMENT__DIR_RG, idx);
+      if (v > 3.0) return fail(err, &E_FE_ELEMENT__DIR_RG, idx);
+      r->dir[e] = v;
+    }
+    k += cnt;
+  }
+  {
+    const uint32_t cnt = 3;
+    if (cnt > nd - k) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__MAT_NF, idx);
+      if (v < 0.0) return fail(err, &E_FE_ELEMENT__MAT_RG, idx);
+      if (v > (double)(RTHS_FE_MAX_MATS)) return fail(err, &E_FE_ELEMENT__MAT_CAP, idx);
+      r->mat[e] = v;
+    }
+    k += cnt;
+  }
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__FLAGS_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ELEMENT__FLAGS_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__FLAGS_RG, idx);
+  if (v > 7.0) return fail(err, &E_FE_ELEMENT__FLAGS_RG, idx);
+  r->flags = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__MAX_ITER_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ELEMENT__MAX_ITER_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__MAX_ITER_RG, idx);
+  if (v > (double)(RTHS_FE_FB_MAX_ITER)) return fail(err, &E_FE_ELEMENT__MAX_ITER_CAP, idx);
+  r->max_iter = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__A_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__A_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_ELEMENT__A_RG, idx);
+  r->A = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__E_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__E_RG, idx);
+  if (v > 1000000000000000.0) return fail(err, &E_FE_ELEMENT__E_RG, idx);
+  r->E = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__I_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__I_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_ELEMENT__I_RG, idx);
+  r->I = (double)v;
+  {
+    const uint32_t cnt = 4;
+    if (cnt > nd - k) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__ORIENT_NF, idx);
+      if (v < -1000000.0) return fail(err, &E_FE_ELEMENT__ORIENT_RG, idx);
+      if (v > 1000000.0) return fail(err, &E_FE_ELEMENT__ORIENT_RG, idx);
+      r->orient[e] = v;
+    }
+    k += cnt;
+  }
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__SHEAR_DIST_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__SHEAR_DIST_RG, idx);
+  if (v > 1.0) return fail(err, &E_FE_ELEMENT__SHEAR_DIST_RG, idx);
+  r->shear_dist = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ELEMENT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ELEMENT__TOL_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_ELEMENT__TOL_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_ELEMENT__TOL_RG, idx);
+  r->tol = (double)v;
+  if (k != nd) return fail(err, &E_FE_ELEMENT_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0057 FE_SERIES */
+static rths_status dec_fe_series(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_series *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_SERIES_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__KIND_NF, idx);
+  if (v != 1.0 && v != 2.0 && v != 3.0 && v != 4.0) return fail(err, &E_FE_SERIES__KIND_RG, idx);
+  r->kind = (rths_cfg_enum_fe_series)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__FACTOR_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_FE_SERIES__FACTOR_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_SERIES__FACTOR_RG, idx);
+  r->factor = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__T_START_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_SERIES__T_START_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_SERIES__T_START_RG, idx);
+  r->t_start = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__DT_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_SERIES__DT_RG, idx);
+  if (v > 1000.0) return fail(err, &E_FE_SERIES__DT_RG, idx);
+  r->dt = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__PERIOD_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_SERIES__PERIOD_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_SERIES__PERIOD_RG, idx);
+  r->period = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__T_END_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_SERIES__T_END_RG, idx);
+  if (v > 1000000000.0) return fail(err, &E_FE_SERIES__T_END_RG, idx);
+  r->t_end = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__SHIFT_NF, idx);
+  if (v < -1000.0) return fail(err, &E_FE_SERIES__SHIFT_RG, idx);
+  if (v > 1000.0) return fail(err, &E_FE_SERIES__SHIFT_RG, idx);
+  r->shift = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_SERIES_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_SERIES__COUNT_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_SERIES__COUNT_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_SERIES__COUNT_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_SAMPLES)) return fail(err, &E_FE_SERIES__COUNT_CAP, idx);
+  r->count = (uint32_t)v;
+  {
+    const uint32_t cnt = (uint32_t)r->count;
+    if (cnt > nd - k) return fail(err, &E_FE_SERIES_SHORT, idx);
+    r->values.p = p + 8u * k;
+    r->values.d = NULL;
+    r->values.n = cnt;
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_SERIES__VALUES_NF, idx);
+      if (v < -1000000000000.0) return fail(err, &E_FE_SERIES__VALUES_RG, idx);
+      if (v > 1000000000000.0) return fail(err, &E_FE_SERIES__VALUES_RG, idx);
+    }
+    k += cnt;
+  }
+  if (k != nd) return fail(err, &E_FE_SERIES_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0058 FE_EXCITE */
+static rths_status dec_fe_excite(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_excite *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_EXCITE_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_EXCITE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_EXCITE__DIR_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_EXCITE__DIR_RG, idx);
+  if (v < 1.0) return fail(err, &E_FE_EXCITE__DIR_RG, idx);
+  if (v > 3.0) return fail(err, &E_FE_EXCITE__DIR_RG, idx);
+  r->dir = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_EXCITE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_EXCITE__SERIES_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_EXCITE__SERIES_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_EXCITE__SERIES_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_SERIES)) return fail(err, &E_FE_EXCITE__SERIES_CAP, idx);
+  r->series = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_EXCITE_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_EXCITE__FACTOR_NF, idx);
+  if (v < -1000000.0) return fail(err, &E_FE_EXCITE__FACTOR_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_EXCITE__FACTOR_RG, idx);
+  r->factor = (double)v;
+  if (k != nd) return fail(err, &E_FE_EXCITE_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x0059 FE_PATTERN */
+static rths_status dec_fe_pattern(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_pattern *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_PATTERN_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_PATTERN_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_PATTERN__SERIES_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_PATTERN__SERIES_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_PATTERN__SERIES_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_SERIES)) return fail(err, &E_FE_PATTERN__SERIES_CAP, idx);
+  r->series = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_PATTERN_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_PATTERN__N_LOADS_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_PATTERN__N_LOADS_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_PATTERN__N_LOADS_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_NODAL_LOADS)) return fail(err, &E_FE_PATTERN__N_LOADS_CAP, idx);
+  r->n_loads = (uint32_t)v;
+  if (k != nd) return fail(err, &E_FE_PATTERN_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x005A FE_LOAD */
+static rths_status dec_fe_load(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_load *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_LOAD_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_LOAD_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_LOAD__NODE_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_LOAD__NODE_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_LOAD__NODE_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_NODES)) return fail(err, &E_FE_LOAD__NODE_CAP, idx);
+  r->node = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_LOAD_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_LOAD__FX_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_FE_LOAD__FX_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_LOAD__FX_RG, idx);
+  r->fx = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_LOAD_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_LOAD__FY_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_FE_LOAD__FY_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_LOAD__FY_RG, idx);
+  r->fy = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_LOAD_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_LOAD__MZ_NF, idx);
+  if (v < -1000000000000.0) return fail(err, &E_FE_LOAD__MZ_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_LOAD__MZ_RG, idx);
+  r->mz = (double)v;
+  if (k != nd) return fail(err, &E_FE_LOAD_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x005B FE_RECORDER */
+static rths_status dec_fe_recorder(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_recorder *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_RECORDER_SHORT, idx);
+  if (k + 1u > nd) return fail(err, &E_FE_RECORDER_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_RECORDER__KIND_NF, idx);
+  if (v != 1.0 && v != 2.0 && v != 3.0 && v != 4.0 && v != 5.0 && v != 6.0 && v != 7.0 && v != 8.0 && v != 9.0) return fail(err, &E_FE_RECORDER__KIND_RG, idx);
+  r->kind = (rths_cfg_enum_fe_rec)v;
+  if (k + 1u > nd) return fail(err, &E_FE_RECORDER_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_RECORDER__INDEX_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_RECORDER__INDEX_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_RECORDER__INDEX_RG, idx);
+  if (v > ((double)(RTHS_FE_MAX_NODES) + (double)(RTHS_FE_MAX_ELEMS))) return fail(err, &E_FE_RECORDER__INDEX_RG, idx);
+  r->index = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_RECORDER_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_RECORDER__COMP_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_RECORDER__COMP_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_RECORDER__COMP_RG, idx);
+  if (v > 5.0) return fail(err, &E_FE_RECORDER__COMP_RG, idx);
+  r->comp = (uint32_t)v;
+  if (k + 1u > nd) return fail(err, &E_FE_RECORDER_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_RECORDER__IP_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_RECORDER__IP_RG, idx);
+  if (v < 0.0) return fail(err, &E_FE_RECORDER__IP_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_IP)) return fail(err, &E_FE_RECORDER__IP_CAP, idx);
+  r->ip = (uint32_t)v;
+  if (k != nd) return fail(err, &E_FE_RECORDER_LONG, idx);
+  return RTHS_OK;
+}
+
+/* 0x005C FE_ACT */
+static rths_status dec_fe_act(const rths_cfg *c, rths_cfg_err *err, const uint8_t *p,
+                              uint32_t plen, rths_cfg_fe_act *r, int32_t idx) {
+  const uint32_t nd = plen / 8u;
+  uint32_t k = 0;
+  double v;
+  (void)v;
+  (void)c;
+  memset(r, 0, sizeof *r);
+  if (plen % 8u) return fail(err, &E_FE_ACT_SHORT, idx);
+  const uint32_t act = (uint32_t)idx;
+  (void)act;
+  k = 1; /* the actuator index, checked when indexed */
+  if (k + 1u > nd) return fail(err, &E_FE_ACT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ACT__N_TERMS_NF, idx);
+  if (v != floor(v)) return fail(err, &E_FE_ACT__N_TERMS_RG, idx);
+  if (v < 1.0) return fail(err, &E_FE_ACT__N_TERMS_RG, idx);
+  if (v > (double)(RTHS_FE_MAX_ACT_TERMS)) return fail(err, &E_FE_ACT__N_TERMS_CAP, idx);
+  r->n_terms = (uint32_t)v;
+  {
+    const uint32_t cnt = (uint32_t)r->n_terms;
+    if (cnt > nd - k) return fail(err, &E_FE_ACT_SHORT, idx);
+    r->node.p = p + 8u * k;
+    r->node.d = NULL;
+    r->node.n = cnt;
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_ACT__NODE_NF, idx);
+      if (v != floor(v)) return fail(err, &E_FE_ACT__NODE_RG, idx);
+      if (v < 0.0) return fail(err, &E_FE_ACT__NODE_RG, idx);
+      if (v > (double)(RTHS_FE_MAX_NODES)) return fail(err, &E_FE_ACT__NODE_CAP, idx);
+    }
+    k += cnt;
+  }
+  {
+    const uint32_t cnt = (uint32_t)r->n_terms;
+    if (cnt > nd - k) return fail(err, &E_FE_ACT_SHORT, idx);
+    r->comp.p = p + 8u * k;
+    r->comp.d = NULL;
+    r->comp.n = cnt;
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_ACT__COMP_NF, idx);
+      if (v != floor(v)) return fail(err, &E_FE_ACT__COMP_RG, idx);
+      if (v < 0.0) return fail(err, &E_FE_ACT__COMP_RG, idx);
+      if (v > 2.0) return fail(err, &E_FE_ACT__COMP_RG, idx);
+    }
+    k += cnt;
+  }
+  {
+    const uint32_t cnt = (uint32_t)r->n_terms;
+    if (cnt > nd - k) return fail(err, &E_FE_ACT_SHORT, idx);
+    r->w.p = p + 8u * k;
+    r->w.d = NULL;
+    r->w.n = cnt;
+    for (uint32_t e = 0; e < cnt; ++e) {
+      v = rd(p, k + e);
+      if (!isfinite(v)) return fail(err, &E_FE_ACT__W_NF, idx);
+      if (v < -1000000.0) return fail(err, &E_FE_ACT__W_RG, idx);
+      if (v > 1000000.0) return fail(err, &E_FE_ACT__W_RG, idx);
+    }
+    k += cnt;
+  }
+  if (k + 1u > nd) return fail(err, &E_FE_ACT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ACT__K_EST_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_ACT__K_EST_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_ACT__K_EST_RG, idx);
+  r->k_est = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ACT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ACT__C_EST_NF, idx);
+  if (v < 0.0) return fail(err, &E_FE_ACT__C_EST_RG, idx);
+  if (v > 1000000000000.0) return fail(err, &E_FE_ACT__C_EST_RG, idx);
+  r->c_est = (double)v;
+  if (k + 1u > nd) return fail(err, &E_FE_ACT_SHORT, idx);
+  v = rd(p, k++);
+  if (!isfinite(v)) return fail(err, &E_FE_ACT__FORCE_SCALE_NF, idx);
+  if (v <= 0.0) return fail(err, &E_FE_ACT__FORCE_SCALE_RG, idx);
+  if (v > 1000000.0) return fail(err, &E_FE_ACT__FORCE_SCALE_RG, idx);
+  r->force_scale = (double)v;
+  if (k != nd) return fail(err, &E_FE_ACT_LONG, idx);
   return RTHS_OK;
 }
 
@@ -2540,6 +3495,70 @@ void rths_cfg_exp_act_default(rths_cfg_exp_act *r) {
   r->force_scale = (double)1.0;
 }
 
+void rths_cfg_fe_model_default(rths_cfg_fe_model *r) {
+  memset(r, 0, sizeof *r);
+  r->ordering = (rths_cfg_enum_fe_order)RTHS_CFG_FE_ORDER_AUTO;
+  r->weighting = (rths_cfg_enum_fe_weighting)RTHS_CFG_FE_WEIGHTING_DISPLACEMENT;
+  r->commit = (rths_cfg_enum_fe_commit)RTHS_CFG_FE_COMMIT_ALPHA;
+  r->solver = (rths_cfg_enum_fe_solver)RTHS_CFG_FE_SOLVER_AUTO;
+  r->start = (rths_cfg_enum_fe_start)RTHS_CFG_FE_START_EQUILIBRIUM;
+}
+
+void rths_cfg_fe_node_default(rths_cfg_fe_node *r) {
+  memset(r, 0, sizeof *r);
+}
+
+void rths_cfg_fe_mpc_default(rths_cfg_fe_mpc *r) {
+  memset(r, 0, sizeof *r);
+  r->dofs = (uint32_t)1.0;
+}
+
+void rths_cfg_fe_material_default(rths_cfg_fe_material *r) {
+  memset(r, 0, sizeof *r);
+}
+
+void rths_cfg_fe_section_default(rths_cfg_fe_section *r) {
+  memset(r, 0, sizeof *r);
+}
+
+void rths_cfg_fe_part_default(rths_cfg_fe_part *r) {
+  memset(r, 0, sizeof *r);
+}
+
+void rths_cfg_fe_element_default(rths_cfg_fe_element *r) {
+  memset(r, 0, sizeof *r);
+  r->transf = (rths_cfg_enum_fe_transf)RTHS_CFG_FE_TRANSF_NONE;
+  r->integ = (rths_cfg_enum_fe_integ)RTHS_CFG_FE_INTEG_NONE;
+  r->shear_dist = (double)0.5;
+}
+
+void rths_cfg_fe_series_default(rths_cfg_fe_series *r) {
+  memset(r, 0, sizeof *r);
+  r->factor = (double)1.0;
+}
+
+void rths_cfg_fe_excite_default(rths_cfg_fe_excite *r) {
+  memset(r, 0, sizeof *r);
+  r->factor = (double)1.0;
+}
+
+void rths_cfg_fe_pattern_default(rths_cfg_fe_pattern *r) {
+  memset(r, 0, sizeof *r);
+}
+
+void rths_cfg_fe_load_default(rths_cfg_fe_load *r) {
+  memset(r, 0, sizeof *r);
+}
+
+void rths_cfg_fe_recorder_default(rths_cfg_fe_recorder *r) {
+  memset(r, 0, sizeof *r);
+}
+
+void rths_cfg_fe_act_default(rths_cfg_fe_act *r) {
+  memset(r, 0, sizeof *r);
+  r->force_scale = (double)1.0;
+}
+
 void rths_cfg_integrator_default(rths_cfg_integrator *r) {
   memset(r, 0, sizeof *r);
   r->kind = (rths_cfg_enum_integrator)RTHS_CFG_INTEGRATOR_KR_ALPHA;
@@ -2719,6 +3738,88 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
           c->ix_exp_act[k].plen = plen;
         }
         break;
+      case RTHS_TAG_FE_MODEL:
+        if (c->ix_fe_model.p) return fail(err, &E_FE_MODEL_DUP, -1);
+        c->ix_fe_model.p = p;
+        c->ix_fe_model.plen = plen;
+        break;
+      case RTHS_TAG_FE_NODE:
+        if (c->n_fe_node >= RTHS_FE_MAX_NODES) return fail(err, &E_FE_NODE_FULL, (int32_t)c->n_fe_node);
+        c->fe_node[c->n_fe_node].p = p;
+        c->fe_node[c->n_fe_node].plen = plen;
+        c->n_fe_node++;
+        break;
+      case RTHS_TAG_FE_MPC:
+        if (c->n_fe_mpc >= RTHS_FE_MAX_MPC) return fail(err, &E_FE_MPC_FULL, (int32_t)c->n_fe_mpc);
+        c->fe_mpc[c->n_fe_mpc].p = p;
+        c->fe_mpc[c->n_fe_mpc].plen = plen;
+        c->n_fe_mpc++;
+        break;
+      case RTHS_TAG_FE_MATERIAL:
+        if (c->n_fe_material >= RTHS_FE_MAX_MATS) return fail(err, &E_FE_MATERIAL_FULL, (int32_t)c->n_fe_material);
+        c->fe_material[c->n_fe_material].p = p;
+        c->fe_material[c->n_fe_material].plen = plen;
+        c->n_fe_material++;
+        break;
+      case RTHS_TAG_FE_SECTION:
+        if (c->n_fe_section >= RTHS_FE_MAX_SECS) return fail(err, &E_FE_SECTION_FULL, (int32_t)c->n_fe_section);
+        c->fe_section[c->n_fe_section].p = p;
+        c->fe_section[c->n_fe_section].plen = plen;
+        c->n_fe_section++;
+        break;
+      case RTHS_TAG_FE_PART:
+        if (c->n_fe_part >= RTHS_FE_MAX_SEC_PARTS) return fail(err, &E_FE_PART_FULL, (int32_t)c->n_fe_part);
+        c->fe_part[c->n_fe_part].p = p;
+        c->fe_part[c->n_fe_part].plen = plen;
+        c->n_fe_part++;
+        break;
+      case RTHS_TAG_FE_ELEMENT:
+        if (c->n_fe_element >= RTHS_FE_MAX_ELEMS) return fail(err, &E_FE_ELEMENT_FULL, (int32_t)c->n_fe_element);
+        c->fe_element[c->n_fe_element].p = p;
+        c->fe_element[c->n_fe_element].plen = plen;
+        c->n_fe_element++;
+        break;
+      case RTHS_TAG_FE_SERIES:
+        if (c->n_fe_series >= RTHS_FE_MAX_SERIES) return fail(err, &E_FE_SERIES_FULL, (int32_t)c->n_fe_series);
+        c->fe_series[c->n_fe_series].p = p;
+        c->fe_series[c->n_fe_series].plen = plen;
+        c->n_fe_series++;
+        break;
+      case RTHS_TAG_FE_EXCITE:
+        if (c->n_fe_excite >= RTHS_FE_MAX_EXCITE) return fail(err, &E_FE_EXCITE_FULL, (int32_t)c->n_fe_excite);
+        c->fe_excite[c->n_fe_excite].p = p;
+        c->fe_excite[c->n_fe_excite].plen = plen;
+        c->n_fe_excite++;
+        break;
+      case RTHS_TAG_FE_PATTERN:
+        if (c->n_fe_pattern >= RTHS_FE_MAX_PATTERNS) return fail(err, &E_FE_PATTERN_FULL, (int32_t)c->n_fe_pattern);
+        c->fe_pattern[c->n_fe_pattern].p = p;
+        c->fe_pattern[c->n_fe_pattern].plen = plen;
+        c->n_fe_pattern++;
+        break;
+      case RTHS_TAG_FE_LOAD:
+        if (c->n_fe_load >= RTHS_FE_MAX_NODAL_LOADS) return fail(err, &E_FE_LOAD_FULL, (int32_t)c->n_fe_load);
+        c->fe_load[c->n_fe_load].p = p;
+        c->fe_load[c->n_fe_load].plen = plen;
+        c->n_fe_load++;
+        break;
+      case RTHS_TAG_FE_RECORDER:
+        if (c->n_fe_recorder >= RTHS_FE_MAX_RECORDERS) return fail(err, &E_FE_RECORDER_FULL, (int32_t)c->n_fe_recorder);
+        c->fe_recorder[c->n_fe_recorder].p = p;
+        c->fe_recorder[c->n_fe_recorder].plen = plen;
+        c->n_fe_recorder++;
+        break;
+      case RTHS_TAG_FE_ACT:
+        {
+          if (plen < 8u) return fail(err, &E_FE_ACT_SHORT, -1);
+          const double a = rd(p, 0);
+          if (!(a >= 0.0 && a < (double)RTHS_MAX_ACT) || a != floor(a)) return fail(err, &E_ACT_INDEX, -1);
+          const uint32_t k = (uint32_t)a;
+          if (c->ix_fe_act[k].p) return fail(err, &E_FE_ACT_DUP, (int32_t)k);
+          c->ix_fe_act[k].p = p;
+          c->ix_fe_act[k].plen = plen;
+        }
+        break;
       case RTHS_TAG_INTEGRATOR:
         if (c->ix_integrator.p) return fail(err, &E_INTEGRATOR_DUP, -1);
         c->ix_integrator.p = p;
@@ -2865,7 +3966,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_monitor.p) && !c->have_model) return fail(err, &E_MONITOR_NEEDS, -1);
+    if ((c->ix_monitor.p) && !(c->have_model)) return fail(err, &E_MONITOR_NEEDS, -1);
     if (c->ix_monitor.p) {
       st = dec_monitor(c, err, c->ix_monitor.p, c->ix_monitor.plen, &c->monitor, -1);
       if (st != RTHS_OK) return st;
@@ -2873,7 +3974,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_mass.p) && !c->have_model) return fail(err, &E_MASS_NEEDS, -1);
+    if ((c->ix_mass.p) && !(c->have_model)) return fail(err, &E_MASS_NEEDS, -1);
     if (c->ix_mass.p) {
       st = dec_mass(c, err, c->ix_mass.p, c->ix_mass.plen, &c->mass, -1);
       if (st != RTHS_OK) return st;
@@ -2882,7 +3983,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     if (c->have_model && !c->have_mass) return fail(err, &E_MASS_MISSING, -1);
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_k_lin.p) && !c->have_model) return fail(err, &E_K_LIN_NEEDS, -1);
+    if ((c->ix_k_lin.p) && !(c->have_model)) return fail(err, &E_K_LIN_NEEDS, -1);
     if (c->ix_k_lin.p) {
       st = dec_k_lin(c, err, c->ix_k_lin.p, c->ix_k_lin.plen, &c->k_lin, -1);
       if (st != RTHS_OK) return st;
@@ -2890,7 +3991,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_c_given.p) && !c->have_model) return fail(err, &E_C_GIVEN_NEEDS, -1);
+    if ((c->ix_c_given.p) && !(c->have_model)) return fail(err, &E_C_GIVEN_NEEDS, -1);
     if (c->ix_c_given.p) {
       st = dec_c_given(c, err, c->ix_c_given.p, c->ix_c_given.plen, &c->c_given, -1);
       if (st != RTHS_OK) return st;
@@ -2898,7 +3999,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_iota.p) && !c->have_model) return fail(err, &E_IOTA_NEEDS, -1);
+    if ((c->ix_iota.p) && !(c->have_model)) return fail(err, &E_IOTA_NEEDS, -1);
     if (c->ix_iota.p) {
       st = dec_iota(c, err, c->ix_iota.p, c->ix_iota.plen, &c->iota, -1);
       if (st != RTHS_OK) return st;
@@ -2906,7 +4007,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_ground.p) && !c->have_model) return fail(err, &E_GROUND_NEEDS, -1);
+    if ((c->ix_ground.p) && !(c->have_model)) return fail(err, &E_GROUND_NEEDS, -1);
     if (c->ix_ground.p) {
       st = dec_ground(c, err, c->ix_ground.p, c->ix_ground.plen, &c->ground, -1);
       if (st != RTHS_OK) return st;
@@ -2914,7 +4015,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->n_load > 0) && !c->have_model) return fail(err, &E_LOAD_NEEDS, -1);
+    if ((c->n_load > 0) && !(c->have_model)) return fail(err, &E_LOAD_NEEDS, -1);
     for (uint32_t k = 0; k < c->n_load; ++k) {
       rths_cfg_load tmp;
       st = dec_load(c, err, c->load[k].p, c->load[k].plen, &tmp, (int32_t)k);
@@ -2922,7 +4023,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->n_element > 0) && !c->have_model) return fail(err, &E_ELEMENT_NEEDS, -1);
+    if ((c->n_element > 0) && !(c->have_model)) return fail(err, &E_ELEMENT_NEEDS, -1);
     for (uint32_t k = 0; k < c->n_element; ++k) {
       rths_cfg_element tmp;
       st = dec_element(c, err, c->element[k].p, c->element[k].plen, &tmp, (int32_t)k);
@@ -2930,7 +4031,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((rths_cfg_any(c->ix_exp_act)) && !c->have_model) return fail(err, &E_EXP_ACT_NEEDS, -1);
+    if ((rths_cfg_any(c->ix_exp_act)) && !(c->have_model)) return fail(err, &E_EXP_ACT_NEEDS, -1);
     for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) {
       if (!c->ix_exp_act[k].p) {
         if (c->have_run && c->have_model && k < c->run.n_act) return fail(err, &E_EXP_ACT_MISSING, (int32_t)k);
@@ -2943,7 +4044,115 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_integrator.p) && !c->have_model) return fail(err, &E_INTEGRATOR_NEEDS, -1);
+    if (c->ix_fe_model.p) {
+      st = dec_fe_model(c, err, c->ix_fe_model.p, c->ix_fe_model.plen, &c->fe_model, -1);
+      if (st != RTHS_OK) return st;
+      c->have_fe_model = 1u;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_node > 0) && !(c->have_fe_model)) return fail(err, &E_FE_NODE_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_node; ++k) {
+      rths_cfg_fe_node tmp;
+      st = dec_fe_node(c, err, c->fe_node[k].p, c->fe_node[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_mpc > 0) && !(c->have_fe_model)) return fail(err, &E_FE_MPC_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_mpc; ++k) {
+      rths_cfg_fe_mpc tmp;
+      st = dec_fe_mpc(c, err, c->fe_mpc[k].p, c->fe_mpc[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_material > 0) && !(c->have_fe_model)) return fail(err, &E_FE_MATERIAL_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_material; ++k) {
+      rths_cfg_fe_material tmp;
+      st = dec_fe_material(c, err, c->fe_material[k].p, c->fe_material[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_section > 0) && !(c->have_fe_model)) return fail(err, &E_FE_SECTION_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_section; ++k) {
+      rths_cfg_fe_section tmp;
+      st = dec_fe_section(c, err, c->fe_section[k].p, c->fe_section[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_part > 0) && !(c->have_fe_model)) return fail(err, &E_FE_PART_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_part; ++k) {
+      rths_cfg_fe_part tmp;
+      st = dec_fe_part(c, err, c->fe_part[k].p, c->fe_part[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_element > 0) && !(c->have_fe_model)) return fail(err, &E_FE_ELEMENT_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_element; ++k) {
+      rths_cfg_fe_element tmp;
+      st = dec_fe_element(c, err, c->fe_element[k].p, c->fe_element[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_series > 0) && !(c->have_fe_model)) return fail(err, &E_FE_SERIES_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_series; ++k) {
+      rths_cfg_fe_series tmp;
+      st = dec_fe_series(c, err, c->fe_series[k].p, c->fe_series[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_excite > 0) && !(c->have_fe_model)) return fail(err, &E_FE_EXCITE_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_excite; ++k) {
+      rths_cfg_fe_excite tmp;
+      st = dec_fe_excite(c, err, c->fe_excite[k].p, c->fe_excite[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_pattern > 0) && !(c->have_fe_model)) return fail(err, &E_FE_PATTERN_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_pattern; ++k) {
+      rths_cfg_fe_pattern tmp;
+      st = dec_fe_pattern(c, err, c->fe_pattern[k].p, c->fe_pattern[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_load > 0) && !(c->have_fe_model)) return fail(err, &E_FE_LOAD_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_load; ++k) {
+      rths_cfg_fe_load tmp;
+      st = dec_fe_load(c, err, c->fe_load[k].p, c->fe_load[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->n_fe_recorder > 0) && !(c->have_fe_model)) return fail(err, &E_FE_RECORDER_NEEDS, -1);
+    for (uint32_t k = 0; k < c->n_fe_recorder; ++k) {
+      rths_cfg_fe_recorder tmp;
+      st = dec_fe_recorder(c, err, c->fe_recorder[k].p, c->fe_recorder[k].plen, &tmp, (int32_t)k);
+      if (st != RTHS_OK) return st;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((rths_cfg_any(c->ix_fe_act)) && !(c->have_fe_model)) return fail(err, &E_FE_ACT_NEEDS, -1);
+    for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) {
+      if (!c->ix_fe_act[k].p) {
+        if (c->have_run && c->have_fe_model && k < c->run.n_act) return fail(err, &E_FE_ACT_MISSING, (int32_t)k);
+        continue;
+      }
+      if (!c->have_run || k >= c->run.n_act) return fail(err, &E_FE_ACT_ACT, (int32_t)k);
+      st = dec_fe_act(c, err, c->ix_fe_act[k].p, c->ix_fe_act[k].plen, &c->fe_act[k], (int32_t)k);
+      if (st != RTHS_OK) return st;
+      c->have_fe_act[k] = 1u;
+    }
+  }
+  if (scopes & RTHS_CFG_FIRMWARE) {
+    if ((c->ix_integrator.p) && !(c->have_model || c->have_fe_model)) return fail(err, &E_INTEGRATOR_NEEDS, -1);
     if (c->ix_integrator.p) {
       st = dec_integrator(c, err, c->ix_integrator.p, c->ix_integrator.plen, &c->integrator, -1);
       if (st != RTHS_OK) return st;
@@ -3094,6 +4303,83 @@ rths_status rths_cfg_get_element(const rths_cfg *c, uint32_t i, rths_cfg_element
   if (i >= c->n_element) return RTHS_E_RANGE;
   rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
   return dec_element(c, &e, c->element[i].p, c->element[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_node(const rths_cfg *c, uint32_t i, rths_cfg_fe_node *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_node) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_node(c, &e, c->fe_node[i].p, c->fe_node[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_mpc(const rths_cfg *c, uint32_t i, rths_cfg_fe_mpc *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_mpc) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_mpc(c, &e, c->fe_mpc[i].p, c->fe_mpc[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_material(const rths_cfg *c, uint32_t i, rths_cfg_fe_material *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_material) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_material(c, &e, c->fe_material[i].p, c->fe_material[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_section(const rths_cfg *c, uint32_t i, rths_cfg_fe_section *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_section) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_section(c, &e, c->fe_section[i].p, c->fe_section[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_part(const rths_cfg *c, uint32_t i, rths_cfg_fe_part *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_part) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_part(c, &e, c->fe_part[i].p, c->fe_part[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_element(const rths_cfg *c, uint32_t i, rths_cfg_fe_element *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_element) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_element(c, &e, c->fe_element[i].p, c->fe_element[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_series(const rths_cfg *c, uint32_t i, rths_cfg_fe_series *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_series) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_series(c, &e, c->fe_series[i].p, c->fe_series[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_excite(const rths_cfg *c, uint32_t i, rths_cfg_fe_excite *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_excite) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_excite(c, &e, c->fe_excite[i].p, c->fe_excite[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_pattern(const rths_cfg *c, uint32_t i, rths_cfg_fe_pattern *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_pattern) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_pattern(c, &e, c->fe_pattern[i].p, c->fe_pattern[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_load(const rths_cfg *c, uint32_t i, rths_cfg_fe_load *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_load) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_load(c, &e, c->fe_load[i].p, c->fe_load[i].plen, out, (int32_t)i);
+}
+
+rths_status rths_cfg_get_fe_recorder(const rths_cfg *c, uint32_t i, rths_cfg_fe_recorder *out) {
+  if (!c || !out) return RTHS_E_NULL;
+  if (i >= c->n_fe_recorder) return RTHS_E_RANGE;
+  rths_cfg_err e = {NULL, -1}; /* validated by rths_cfg_decode: cannot fail */
+  return dec_fe_recorder(c, &e, c->fe_recorder[i].p, c->fe_recorder[i].plen, out, (int32_t)i);
 }
 
 rths_status rths_cfg_get_emu_fault(const rths_cfg *c, uint32_t i, rths_cfg_emu_fault *out) {

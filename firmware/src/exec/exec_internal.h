@@ -22,4 +22,11 @@ void rths_exec_publish_status(rths_exec *x);
 void rths_exec_push_sample(rths_exec *x, const rths_exec_slot *s, const rths_hal_in *in,
                            const rths_hal_out *out, double t_run);
 
+/* exec_fe_hook.c: an FE frame as the numerical substructure (docs/fe.md) */
+RTHS_MUST_CHECK rths_status rths_exec_stage_fe(rths_exec *x, rths_exec_slot *s, const rths_cfg *c,
+                                              const char **why, const char **key, int32_t *index);
+RTHS_MUST_CHECK rths_status rths_exec_fe_tick_step(rths_exec *x, rths_exec_slot *s,
+                                                  const rths_hal_in *in);
+void rths_exec_fe_telem(const rths_exec *x, const rths_exec_slot *s, double *ch);
+
 #endif /* RTHS_EXEC_INTERNAL_H */

@@ -382,9 +382,16 @@ rths_status rths_exec_stage_blob(rths_exec *x, const uint8_t *blob, uint32_t len
   s->shape_order = c->have_shaping ? c->shaping.order : 1u;
   s->shape_mode = c->have_shaping ? (uint32_t)c->shaping.mode : (uint32_t)RTHS_CTL_SHAPE_INTERP;
 
-  /* model (optional: without it the actuators hold their initial commands) */
-  s->has_model = c->have_model;
-  if (s->has_model) {
+  /* model (optional: without it the actuators hold their initial commands); an FE frame
+   * instead of the model record: exec_fe_hook.c */
+  s->has_fe = c->have_fe_model;
+  s->has_model = c->have_model || c->have_fe_model;
+  if (s->has_fe) {
+    const char *w = NULL, *k = NULL;
+    int32_t i = -1;
+    st = rths_exec_stage_fe(x, s, c, &w, &k, &i);
+    if (st != RTHS_OK) return reject(x, w ? w : "FE model rejected", k, i, st);
+  } else if (s->has_model) {
     const char *w = NULL;
     st = rths_exec_model_desc(c, &x->desc, &w);
     if (st != RTHS_OK)
@@ -399,7 +406,7 @@ rths_status rths_exec_stage_blob(rths_exec *x, const uint8_t *blob, uint32_t len
     st = configure_act(x, s, k, c);
     if (st != RTHS_OK) return st;
   }
-  if (s->has_model) {
+  if (s->has_model && !s->has_fe) {
     st = prepare_integrator(x, s, c);
     if (st != RTHS_OK) return st;
   }

@@ -84,7 +84,9 @@ void rths_exec_push_sample(rths_exec *x, const rths_exec_slot *s, const rths_hal
     ch[RTHS_TC_ATS_AMP] = 1.0 / A->a[0];
     ch[RTHS_TC_ATS_DELAY] = A->a[1] / A->a[0];
   }
-  if (s->valid && s->has_model && x->started) {
+  if (s->valid && s->has_fe) {
+    rths_exec_fe_telem(x, s, ch); /* FE recorders -> mon0.., ag */
+  } else if (s->valid && s->has_model && x->started) {
     /* the committed state u_i and the ground acceleration at its time; with n_sub > 1
      * they are held between integration steps */
     const double *u = rths_int_u(&s->integ);

@@ -93,6 +93,7 @@ static rths_status predict_and_push(rths_exec_slot *s) {
 }
 
 static rths_status integration_step(rths_exec *x, rths_exec_slot *s, const rths_hal_in *in) {
+  if (s->has_fe) return rths_exec_fe_tick_step(x, s, in); /* FE frame: exec_fe_hook.c */
   const uint32_t n = s->model.n;
   rths_status st;
   const int newmark_mod = s->int_cfg.kind == RTHS_INT_NEWMARK_MOD;

@@ -157,6 +157,149 @@ void cfge_exp_act(blob_builder *b, uint32_t act, const rths_cfg_exp_act *r) {
   bb_add_f64(b, RTHS_TAG_EXP_ACT, g_buf, k);
 }
 
+void cfge_fe_model(blob_builder *b, const rths_cfg_fe_model *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n_nodes;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->alpha_m;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->beta_k_init;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->ordering;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->weighting;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->commit;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->solver;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->start;
+  bb_add_f64(b, RTHS_TAG_FE_MODEL, g_buf, k);
+}
+
+void cfge_fe_node(blob_builder *b, const rths_cfg_fe_node *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->x;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->y;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->fix;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->mx;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->my;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->mr;
+  bb_add_f64(b, RTHS_TAG_FE_NODE, g_buf, k);
+}
+
+void cfge_fe_mpc(blob_builder *b, const rths_cfg_fe_mpc *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->kind;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->retained;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->constrained;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->dofs;
+  bb_add_f64(b, RTHS_TAG_FE_MPC, g_buf, k);
+}
+
+void cfge_fe_material(blob_builder *b, const rths_cfg_fe_material *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->type;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n;
+  for (uint32_t e = 0; e < r->p.n; ++e) if (k < CFGE_MAX) g_buf[k++] = rths_cfg_arr_get(&r->p, e);
+  bb_add_f64(b, RTHS_TAG_FE_MATERIAL, g_buf, k);
+}
+
+void cfge_fe_section(blob_builder *b, const rths_cfg_fe_section *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->no_centroid;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->first_part;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n_parts;
+  bb_add_f64(b, RTHS_TAG_FE_SECTION, g_buf, k);
+}
+
+void cfge_fe_part(blob_builder *b, const rths_cfg_fe_part *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->kind;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->material;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n1;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n2;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->area;
+  for (uint32_t e = 0; e < 8u; ++e) if (k < CFGE_MAX) g_buf[k++] = r->v[e];
+  bb_add_f64(b, RTHS_TAG_FE_PART, g_buf, k);
+}
+
+void cfge_fe_element(blob_builder *b, const rths_cfg_fe_element *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->type;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->node_i;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->node_j;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->transf;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->integ;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n_ip;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->section;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n_dir;
+  for (uint32_t e = 0; e < 3u; ++e) if (k < CFGE_MAX) g_buf[k++] = r->dir[e];
+  for (uint32_t e = 0; e < 3u; ++e) if (k < CFGE_MAX) g_buf[k++] = r->mat[e];
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->flags;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->max_iter;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->A;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->E;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->I;
+  for (uint32_t e = 0; e < 4u; ++e) if (k < CFGE_MAX) g_buf[k++] = r->orient[e];
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->shear_dist;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->tol;
+  bb_add_f64(b, RTHS_TAG_FE_ELEMENT, g_buf, k);
+}
+
+void cfge_fe_series(blob_builder *b, const rths_cfg_fe_series *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->kind;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->factor;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->t_start;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->dt;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->period;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->t_end;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->shift;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->count;
+  for (uint32_t e = 0; e < r->values.n; ++e) if (k < CFGE_MAX) g_buf[k++] = rths_cfg_arr_get(&r->values, e);
+  bb_add_f64(b, RTHS_TAG_FE_SERIES, g_buf, k);
+}
+
+void cfge_fe_excite(blob_builder *b, const rths_cfg_fe_excite *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->dir;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->series;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->factor;
+  bb_add_f64(b, RTHS_TAG_FE_EXCITE, g_buf, k);
+}
+
+void cfge_fe_pattern(blob_builder *b, const rths_cfg_fe_pattern *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->series;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n_loads;
+  bb_add_f64(b, RTHS_TAG_FE_PATTERN, g_buf, k);
+}
+
+void cfge_fe_load(blob_builder *b, const rths_cfg_fe_load *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->node;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->fx;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->fy;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->mz;
+  bb_add_f64(b, RTHS_TAG_FE_LOAD, g_buf, k);
+}
+
+void cfge_fe_recorder(blob_builder *b, const rths_cfg_fe_recorder *r) {
+  uint32_t k = 0;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->kind;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->index;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->comp;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->ip;
+  bb_add_f64(b, RTHS_TAG_FE_RECORDER, g_buf, k);
+}
+
+void cfge_fe_act(blob_builder *b, uint32_t act, const rths_cfg_fe_act *r) {
+  uint32_t k = 0;
+  g_buf[k++] = (double)act;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->n_terms;
+  for (uint32_t e = 0; e < r->node.n; ++e) if (k < CFGE_MAX) g_buf[k++] = rths_cfg_arr_get(&r->node, e);
+  for (uint32_t e = 0; e < r->comp.n; ++e) if (k < CFGE_MAX) g_buf[k++] = rths_cfg_arr_get(&r->comp, e);
+  for (uint32_t e = 0; e < r->w.n; ++e) if (k < CFGE_MAX) g_buf[k++] = rths_cfg_arr_get(&r->w, e);
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->k_est;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->c_est;
+  if (k < CFGE_MAX) g_buf[k++] = (double)r->force_scale;
+  bb_add_f64(b, RTHS_TAG_FE_ACT, g_buf, k);
+}
+
 void cfge_integrator(blob_builder *b, const rths_cfg_integrator *r) {
   uint32_t k = 0;
   if (k < CFGE_MAX) g_buf[k++] = (double)r->kind;
