@@ -64,6 +64,7 @@ class TestDesc:
     warnings: list = field(default_factory=list)       # said by the CLI, never silent
     defaulted_limits: list = field(default_factory=list)  # safety limits left at defaults
     raw_keys: dict = field(default_factory=dict)       # TOML key -> value as written
+    fe_channels: list = field(default_factory=list)    # [fe] recorder names (mon0.. channels)
 
     @property
     def dt(self) -> float:
@@ -198,7 +199,8 @@ def _element(sec: Section, n: int):
 
 
 def _actuator(sec: Section, n: int):
-    i, j = _between(sec, n)
+    # an FE test (n = 0) places its actuators with [[fe.actuators]] dofs instead
+    i, j = _between(sec, n) if n > 0 else (-1, 0)
     a = {"dof_i": i, "dof_j": j,
          "k_est": sec.field("exp_act", "k_est"),
          "c_est": sec.field("exp_act", "c_est"),
@@ -311,7 +313,15 @@ def parse(data: dict, source: Path | None = None) -> TestDesc:
     rate = r.field("run", "rate_hz")
     n_sub = r.field("run", "n_sub")
     r.finish()
-    n, M, K, damping, iota = _structure(top.sub("structure"))
+    fe = top.has("fe")  # an FE frame instead of [structure] (host/rths/fe_desc.py, docs/fe.md)
+    if fe:
+        for k in ("structure", "element", "load", "ground_motion", "monitor"):
+            if top.has(k):
+                raise TestFileError(f"{k}: not with [fe] (the FE model has its own elements, "
+                                    "excitation, patterns and recorders)")
+        n, M, K, damping, iota = 0, np.zeros((0, 0)), np.zeros((0, 0)), {"kind": "none"}, np.zeros(0)
+    else:
+        n, M, K, damping, iota = _structure(top.sub("structure"))
     cfg: dict = {}
     elements = []
     for s in top.subs("element"):
@@ -328,6 +338,11 @@ def parse(data: dict, source: Path | None = None) -> TestDesc:
         loads.append(L)
         cfg.setdefault("load", []).append(rec)
     integ, integ_rec = _integrator(top.sub("integrator", {}))
+    fe_names = []
+    if fe:
+        from .fe_desc import fe_records
+        fe_cfg, fe_names = fe_records(top.sub("fe"), actuators, base)
+        cfg.update(fe_cfg)
     mon = top.sub("monitor", {})
     dofs = mon.raw_value("dofs", list(range(1, min(n, schema.LIMITS["RTHS_MAX_MONITOR"]) + 1)))
     if not isinstance(dofs, list) or len(dofs) > schema.LIMITS["RTHS_MAX_MONITOR"]:
@@ -364,20 +379,23 @@ def parse(data: dict, source: Path | None = None) -> TestDesc:
     # ---- the configuration records ----
     cfg["run"] = {"rate_hz": rate, "n_sub": n_sub, "duration_s": duration, "arm_velocity": arm_v,
                   "n_act": len(actuators), "init_cmd": [a["init_cmd"] for a in actuators]}
-    cfg["monitor"] = {"count": len(monitor), "dof": monitor}
-    modes = damping.get("modes", [1, 2])
-    cfg["model"] = {"n": n, "damping": schema.enum_code("damping", damping["kind"]),
-                    "zeta": damping.get("zeta", 0.0), "mode_a": modes[0], "mode_b": modes[1]}
-    cfg["mass"] = {"values": M.ravel(order="F").tolist()}
-    if np.any(K != 0):
-        cfg["k_lin"] = {"values": K.ravel(order="F").tolist()}
-    if damping["kind"] == "matrix":
-        cfg["c_given"] = {"values": damping["C"].ravel(order="F").tolist()}
-    cfg["iota"] = {"values": iota.tolist()}
+    if not fe:
+        cfg["monitor"] = {"count": len(monitor), "dof": monitor}
+        modes = damping.get("modes", [1, 2])
+        cfg["model"] = {"n": n, "damping": schema.enum_code("damping", damping["kind"]),
+                        "zeta": damping.get("zeta", 0.0), "mode_a": modes[0], "mode_b": modes[1]}
+        cfg["mass"] = {"values": M.ravel(order="F").tolist()}
+        if np.any(K != 0):
+            cfg["k_lin"] = {"values": K.ravel(order="F").tolist()}
+        if damping["kind"] == "matrix":
+            cfg["c_given"] = {"values": damping["C"].ravel(order="F").tolist()}
+        cfg["iota"] = {"values": iota.tolist()}
     if ground is not None:
         cfg["ground"] = {"dt": ground["dt"], "scale": ground["scale"], "count": len(ground["accel"]),
                          "accel": ground["accel"].tolist()}
     for k, a in enumerate(actuators):
+        if fe:
+            break  # fe_act (fe_desc.py)
         cfg.setdefault("exp_act", {})[k] = {"dof_i": a["dof_i"], "dof_j": a["dof_j"],
                                             "k_est": a["k_est"], "c_est": a["c_est"],
                                             "force_scale": a["force_scale"]}
@@ -390,6 +408,7 @@ def parse(data: dict, source: Path | None = None) -> TestDesc:
     from .emulator_desc import emulator_records
     emulator_records(desc, cfg)
     desc.cfg = cfg
+    desc.fe_channels = fe_names  # FE recorders: mon0.. (first RTHS_MAX_MONITOR)
     _check(desc)
     return desc
 
