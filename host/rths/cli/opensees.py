@@ -5,7 +5,7 @@ from pathlib import Path
 
 
 def _cmd_import(a):
-    from .opensees_import import ImportFailed, import_file, to_toml
+    from ..opensees_import import ImportFailed, import_file, to_toml
     try:
         res = import_file(a.script)
     except ImportFailed as e:
@@ -53,7 +53,8 @@ def _cmd_import(a):
     return 0
 
 
-def add_import_command(sub):
+def register(sub) -> None:
+    """Register `rths import-opensees` on an argparse subparsers object."""
     p = sub.add_parser("import-opensees", help="import an OpenSees model (openseespy .py or Tcl .tcl)",
                        description="Run an openseespy script against a recording stand-in of the "
                                    "openseespy.opensees module (or interpret a Tcl script) and write "
