@@ -351,6 +351,23 @@ def fe_records(sec: Section, actuators: list, base: Path | None) -> dict:
     if bad:
         raise TestFileError(f"{sec.key('solver')}.{sorted(bad)[0]}: unknown (ordering, weighting, commit, path, start)")
     cfg["fe_model"] = model
+    # capacities (limits.h) said with the TOML key, before the schema's record-level check
+    for rec, key, cap in (("fe_node", "nodes", "RTHS_FE_MAX_NODES"), ("fe_mpc", "equal_dof/rigid_diaphragm",
+                          "RTHS_FE_MAX_MPC"), ("fe_material", "materials", "RTHS_FE_MAX_MATS"),
+                          ("fe_section", "sections", "RTHS_FE_MAX_SECS"),
+                          ("fe_part", "sections (patches, layers, fibers)", "RTHS_FE_MAX_SEC_PARTS"),
+                          ("fe_element", "elements", "RTHS_FE_MAX_ELEMS"), ("fe_series", "time_series", "RTHS_FE_MAX_SERIES"),
+                          ("fe_excite", "excitation", "RTHS_FE_MAX_EXCITE"), ("fe_pattern", "patterns", "RTHS_FE_MAX_PATTERNS"),
+                          ("fe_load", "patterns.loads", "RTHS_FE_MAX_NODAL_LOADS"),
+                          ("fe_recorder", "recorders", "RTHS_FE_MAX_RECORDERS")):
+        got, lim = len(cfg.get(rec, [])), schema.LIMITS[cap]
+        if got > lim:
+            raise TestFileError(f"{sec.key(key)}: {got} entries, more than this build's capacity "
+                                f"{cap} = {lim} (firmware/include/rths/limits.h)")
+    samples = sum(r["count"] for r in cfg.get("fe_series", []))
+    if samples > schema.LIMITS["RTHS_FE_MAX_SAMPLES"]:
+        raise TestFileError(f"{sec.key('time_series')}: {samples} values in all, more than this build's "
+                            f"capacity RTHS_FE_MAX_SAMPLES = {schema.LIMITS['RTHS_FE_MAX_SAMPLES']}")
     for k in ("nodes", "fix", "mass", "equal_dof", "rigid_diaphragm", "materials", "sections", "elements",
               "damping", "time_series", "excitation", "patterns", "recorders", "actuators", "solver", "units"):
         if sec.has(k):

@@ -214,7 +214,7 @@ static void test_bad_fe_records_refused_named(void **st) {
   /* unknown node */
   memcpy(&D2, &D, sizeof D);
   D2.elems[5].node_j = D2.n_nodes + 3;
-  expect_stage_refused(&D2, "fe.elements.node_j", 5, RTHS_E_FE_NODE);
+  expect_stage_refused(&D2, "fe.elements[].nodes", 5, RTHS_E_FE_NODE);
   /* zeroLength of non-zero length */
   memcpy(&D2, &D, sizeof D);
   uint32_t zl = 0;
@@ -224,7 +224,7 @@ static void test_bad_fe_records_refused_named(void **st) {
       break;
     }
   D2.xy[2 * D2.elems[zl].node_j + 1] += 0.25;
-  expect_stage_refused(&D2, "fe.elements", (int32_t)zl, RTHS_E_FE_ELEM_GEOM);
+  expect_stage_refused(&D2, "fe.elements[]", (int32_t)zl, RTHS_E_FE_ELEM_GEOM);
   /* a fiber section with no fibers */
   memcpy(&D2, &D, sizeof D);
   D2.n_secs = 1;
@@ -246,11 +246,11 @@ static void test_bad_fe_records_refused_named(void **st) {
   /* a material out of range (Steel01 b = 2) */
   memcpy(&D2, &D, sizeof D);
   D2.mats[0].p[2] = 2.0;
-  expect_stage_refused(&D2, "fe.materials", 0, RTHS_E_MAT_PARAM);
+  expect_stage_refused(&D2, "fe.materials[]", 0, RTHS_E_MAT_PARAM);
   /* an actuator only on fixed DOFs */
   memcpy(&D2, &D, sizeof D);
   D2.act[0].node[0] = 0;
-  expect_stage_refused(&D2, "fe.actuators.dofs", 0, RTHS_E_FE_ACTUATOR);
+  expect_stage_refused(&D2, "fe.actuators[].dofs", 0, RTHS_E_FE_ACTUATOR);
 }
 
 int main(void) {

@@ -28,6 +28,43 @@ static struct {
     return (code_);                  \
   } while (0)
 
+/* The model's field names -> the test file's keys, with "[]" where the index is the
+ * position in that TOML array (the host's message then reads fe.elements[3].node_j). The
+ * FE model's node index is the row of fe.nodes; fix and mass rows are found by node. */
+static const char *toml_key(const char *field, int32_t index) {
+  static const char *const map[][2] = {
+      {"fe.elements", "fe.elements[]"},
+      {"fe.elements.node_i", "fe.elements[].nodes"},
+      {"fe.elements.node_j", "fe.elements[].nodes"},
+      {"fe.elements (RTHS_FE_MAX_SLOTS)", "fe.elements[] (RTHS_FE_MAX_SLOTS)"},
+      {"fe.nodes.coords", "fe.nodes[]"},
+      {"fe.nodes.fix", "fe.fix (node fe.nodes[])"},
+      {"fe.nodes.mass", "fe.mass (node fe.nodes[])"},
+      {"fe.materials", "fe.materials[]"},
+      {"fe.time_series", "fe.time_series[]"},
+      {"fe.excitation.direction", "fe.excitation[].direction"},
+      {"fe.excitation.series", "fe.excitation[].series"},
+      {"fe.excitation.factor", "fe.excitation[].factor"},
+      {"fe.patterns.series", "fe.patterns[].series"},
+      {"fe.patterns.loads", "fe.patterns[].loads"},
+      {"fe.recorders.element", "fe.recorders[].element"},
+      {"fe.recorders.node", "fe.recorders[].node"},
+      {"fe.actuators.dofs", "fe.actuators[].dofs"},
+      {"fe.actuators", "fe.actuators[]"},
+      {"fe.actuators.node", "fe.actuators[].dofs"},
+      {"fe.actuators.dof", "fe.actuators[].dofs"},
+      {"fe.actuators.weights", "fe.actuators[].dofs"},
+      {"fe.actuators.k_est", "actuator[].k_est"},
+      {"fe.actuators.c_est", "actuator[].c_est"},
+      {"fe.actuators.force_scale", "actuator[].force_scale"},
+  };
+  if (!field) return "fe";
+  if (index < 0) return field;
+  for (size_t k = 0; k < sizeof map / sizeof map[0]; ++k)
+    if (strcmp(field, map[k][0]) == 0) return map[k][1];
+  return field;
+}
+
 static rths_status fe_desc_from_cfg(const rths_cfg *c, rths_fe_desc *d, const char **why,
                                     const char **key, int32_t *index) {
   rths_fe_desc_init(d);
@@ -214,7 +251,7 @@ rths_status rths_exec_stage_fe(rths_exec *x, rths_exec_slot *s, const rths_cfg *
   st = rths_fe_prepare(&s_fe.model[sb], &s_fe.desc, &err);
   if (st != RTHS_OK) {
     *why = err.why ? err.why : rths_status_str(st);
-    *key = err.field ? err.field : "fe";
+    *key = toml_key(err.field, err.index);
     *index = err.index;
     return st;
   }
