@@ -207,6 +207,8 @@ def fe_records(sec: Section, actuators: list, base: Path | None) -> dict:
             ms, ds = e.get("materials", []), e.get("dirs", [])
             if not isinstance(ms, list) or not isinstance(ds, list) or len(ms) != len(ds) or not 1 <= len(ms) <= 3:
                 raise TestFileError(f"{w}: materials and dirs: 1 to 3 entries each, the same number")
+            if t == "zeroLength":  # OpenSees 2D: -dir 6 is the rotation, as 3
+                ds = [3 if d == 6 else d for d in ds]
             r.update(n_dir=len(ds), dir=[float(_int(d, f"{w}.dirs")) for d in ds] + [0.0] * (3 - len(ds)),
                      mat=[float(mat(m, f"{w}.materials")) for m in ms] + [0.0] * (3 - len(ms)))
             if t == "twoNodeLink":

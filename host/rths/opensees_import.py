@@ -709,6 +709,11 @@ class _Translator:
                     return self.bad(c, f"{t} option {opts[k]} not supported")
             if not mats or len(mats) != len(dirs):
                 return self.bad(c, "-mat and -dir must list the same number of entries")
+            if t == "zeroLength":  # 2D (ndf 3): OpenSees reads -dir 6 as the rotation, = 3
+                dirs = [3 if d == 6 else d for d in dirs]
+            if any(d not in (1, 2, 3) for d in dirs):
+                return self.bad(c, f"-dir {' '.join(map(str, dirs))}: 2D directions are 1 (x), 2 (y), "
+                                   "3 (rz; zeroLength also 6)")
             e.update(type=t, materials=mats, dirs=dirs)
             opts = []
         elif t in ("truss", "Truss", "corotTruss", "CorotTruss"):

@@ -47,6 +47,7 @@ int fe_info(unsigned *n_eq, unsigned *solver, double *dense_us, double *sparse_u
             unsigned long long *factor_nnz, unsigned *n_nl, const char **why);
 int fe_eq(int node, int comp);
 int fe_run(int steps, const double *k_spec, double *rec, double *u_out, double *ns_out);
+int fe_run_forces(int steps, const double *f, double *rec, double *u_out);
 unsigned long long fe_sizeof_model(void);
 int fe_a0(double *out);
 
@@ -289,6 +290,21 @@ int fe_run(int steps, const double *k_spec, double *rec, double *u_out, double *
     for (uint32_t k = 0; k < X.n_act; ++k) f[k] = k_spec ? k_spec[k] * d[k] : 0.0;
     if ((s = rths_exec_fe_correct(&X, f)) != RTHS_OK) return (int)s;
     if (ns_out) ns_out[i] = now_ns() - t0;
+    if (rec) rths_exec_fe_record(&X, rec + (size_t)i * M.n_rec);
+    if (u_out) memcpy(u_out + (size_t)i * M.n_eq, rths_exec_fe_u(&X), sizeof(double) * M.n_eq);
+  }
+  return 0;
+}
+
+/* the tick's order with given measured forces (a replay of a SIL/HIL run): f holds
+ * (steps + 1) x n_act forces; f[0] starts the model, f[i + 1] corrects step i */
+int fe_run_forces(int steps, const double *f, double *rec, double *u_out) {
+  double d[RTHS_MAX_ACT];
+  rths_status s = rths_exec_fe_start(&X, f);
+  if (s != RTHS_OK) return (int)s;
+  for (int i = 0; i < steps; ++i) {
+    if ((s = rths_exec_fe_predict(&X, d)) != RTHS_OK) return (int)s;
+    if ((s = rths_exec_fe_correct(&X, f + (size_t)(i + 1) * X.n_act)) != RTHS_OK) return (int)s;
     if (rec) rths_exec_fe_record(&X, rec + (size_t)i * M.n_rec);
     if (u_out) memcpy(u_out + (size_t)i * M.n_eq, rths_exec_fe_u(&X), sizeof(double) * M.n_eq);
   }

@@ -76,6 +76,7 @@ def lib():
         "fe_err_why": ([], C.c_char_p),
         "fe_eq": ([i, i], i),
         "fe_run": ([i, dp, dp, dp, dp], i),
+        "fe_run_forces": ([i, dp, dp, dp], i),
         "fe_info": ([C.POINTER(C.c_uint), C.POINTER(C.c_uint), dp, dp,
                      C.POINTER(C.c_ulonglong), C.POINTER(C.c_uint), C.POINTER(C.c_char_p)], i),
         "fe_a0": ([dp], i),
@@ -258,6 +259,20 @@ class FeModel:
 
     def eq(self, tag, dof):
         return lib().fe_eq(self.node[int(tag)], int(dof) - 1)
+
+    def replay(self, forces):
+        """The tick's order driven by measured forces ((steps + 1) x n_act: row 0 starts the
+        model, row i + 1 corrects step i): the recorders after each step (steps x n_rec)."""
+        L = lib()
+        f = np.ascontiguousarray(np.asarray(forces, dtype=float).reshape(len(forces), -1))
+        steps = f.shape[0] - 1
+        nrec = len(self.rec_names)
+        rec = np.zeros((steps, max(nrec, 1)))
+        code = L.fe_run_forces(int(steps), f.ctypes.data_as(C.POINTER(C.c_double)),
+                               rec.ctypes.data_as(C.POINTER(C.c_double)), None)
+        if code != 0:
+            raise FeError(f"replay failed: {L.rths_status_str(code).decode()}", code)
+        return rec[:, :nrec]
 
     def run(self, steps, k_spec=None, with_u=False, timing=False):
         L = lib()
