@@ -100,12 +100,28 @@ def _user_frame(ours):
     return "", 0
 
 
+# `from openseespy.opensees import *` without openseespy installed: the usual commands
+_STAR_NAMES = (
+    "wipe model node fix fixX fixY mass equalDOF rigidDiaphragm rigidLink uniaxialMaterial "
+    "nDMaterial section patch layer fiber geomTransf beamIntegration element rayleigh "
+    "modalDamping timeSeries pattern load eleLoad sp constraints numberer system test "
+    "algorithm integrator analysis analyze eigen loadConst setTime getTime recorder record "
+    "remove reset wipeAnalysis nodeDisp nodeVel nodeAccel nodeCoord nodeReaction reactions "
+    "nodeEigenvector nodeMass nodeResponse eleResponse eleForce basicDeformation basicForce "
+    "sectionForce sectionDeformation getNodeTags getEleTags getLoadFactor setNodeAccel "
+    "setNodeDisp setNodeVel printModel logFile start stop region domainChange "
+    "testUniaxialMaterial setStrain getStrain getStress getTangent").split()
+
+
 class _Recorder(types.ModuleType):
     def __init__(self, real, log):
         super().__init__("openseespy.opensees")
         self._real = real
         self._log = log
         self._ours = __file__
+        # a star import takes __all__: every public command of the real module (or the list)
+        names = [n for n in dir(real) if not n.startswith("_")] if real is not None else []
+        self.__all__ = sorted(set(names) | set(_STAR_NAMES))
 
     def __getattr__(self, name):
         if name.startswith("__"):

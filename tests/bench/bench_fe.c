@@ -19,7 +19,9 @@
 #include <string.h>
 #include <time.h>
 
+#include "fe_blob.h"
 #include "fe_frame.h"
+#include "rths/exec.h"
 #include "rths/exec_fe.h"
 #include "rths/fe_model.h"
 
@@ -146,6 +148,84 @@ static void print_row(const result *r) {
          r->med_us, r->p99_us, r->min_us, r->bytes_dof, r->prep_s, r->peak * 1e3);
 }
 
+/* ---- the full tick with an FE frame --------------------------------------------------------
+ * The frame staged as a configuration blob (fe_blob.c), LOAD, ARM, START, then
+ * rths_exec_tick in RUNNING: sensor checks, safety filter, the FE step (predict +
+ * correct), the actuator command, telemetry.  The lab loop echoes the command as the
+ * measured displacement and feeds a 1e6 N/m specimen force. */
+static rths_exec EX;
+static uint8_t g_blob[8u << 20];
+static rths_hal_in g_in;
+static rths_hal_out g_out;
+
+static void lab_tick(void) {
+  rths_exec_tick(&EX, &g_in, &g_out);
+  g_in.disp[0] = g_out.cmd_disp[0];
+  g_in.force[0] = 1e6 * g_out.cmd_disp[0];
+}
+
+static int cmd(rths_cmd c) {
+  const uint32_t q = rths_exec_post(&EX, c);
+  lab_tick();
+  rths_status r = RTHS_E_NULL;
+  return rths_exec_result(&EX, q, &r) && r == RTHS_OK;
+}
+
+static int full_tick(uint32_t target, uint32_t ticks, uint32_t *n_out, double *med, double *p99) {
+  uint32_t S, B, hf;
+  shape(target, 1000, &S, &B, &hf);
+  fe_frame_build(&D, S, B, hf);
+  D.n_act = 1;
+  D.act[0].n_terms = 1;
+  D.act[0].node[0] = B + 1u; /* floor 1, line 0: ux */
+  D.act[0].comp[0] = RTHS_FE_UX;
+  D.act[0].w[0] = 1.0;
+  D.act[0].k_est = 1e6;
+  D.act[0].force_scale = 1.0;
+  fe_blob_opts o;
+  fe_blob_opts_default(&o);
+  o.duration_s = 1e4;
+  o.solver = RTHS_CFG_FE_SOLVER_SPARSE;
+  if (rths_exec_init(&EX) != RTHS_OK) return -1;
+  memset(&g_in, 0, sizeof g_in);
+  const uint32_t len = fe_blob_build(&D, &o, g_blob, sizeof g_blob);
+  rths_status st = len ? rths_exec_stage_blob(&EX, g_blob, len) : RTHS_E_CAPACITY;
+  if (st != RTHS_OK) {
+    int32_t idx = -1;
+    const char *key = rths_exec_stage_key(&EX, &idx);
+    fprintf(stderr, "bench_fe: full tick: staging %s (%s [%d])\n", rths_status_str(st),
+            key ? key : "?", idx);
+    return -1;
+  }
+  if (!cmd(RTHS_CMD_LOAD) || !cmd(RTHS_CMD_ARM)) return -1;
+  int started = 0;
+  for (int k = 0; k < 100000 && !started; ++k) started = cmd(RTHS_CMD_START);
+  if (!started) return -1;
+  static double t[20000];
+  const uint32_t warm = 200;
+  rths_telem_sample samp;
+  for (uint32_t k = 0; k < warm + ticks; ++k) {
+    const double a = now();
+    lab_tick();
+    const double b = now();
+    if (k >= warm) t[k - warm] = (b - a) * 1e6;
+    while (rths_telem_pop(rths_exec_telem(&EX), &samp)) {
+    }
+  }
+  rths_exec_status sm;
+  rths_exec_get_status(&EX, &sm);
+  if (sm.state != RTHS_RUN_RUNNING) {
+    fprintf(stderr, "bench_fe: full tick: left RUNNING (state %u, fault %u)\n", (unsigned)sm.state,
+            (unsigned)sm.fault);
+    return -1;
+  }
+  qsort(t, ticks, sizeof(double), cmp_d);
+  *n_out = fe_frame_ndof(S, B, hf);
+  *med = t[ticks / 2];
+  *p99 = t[(uint32_t)(0.99 * ticks)];
+  return 0;
+}
+
 /* ---- dense / sparse crossover ------------------------------------------------------------- */
 static double step_us(uint32_t solver, uint32_t steps) {
   rths_exec_fe_config c;
@@ -174,6 +254,13 @@ int main(int argc, char **argv) {
   CPU_SET(0, &set);
   const int pinned = sched_setaffinity(0, sizeof set, &set) == 0;
   const char *json = argc > 1 ? argv[1] : getenv("RTHS_FE_JSON");
+  if (getenv("RTHS_FE_TICK_ONLY")) { /* just the full tick (a quick check) */
+    uint32_t n = 0;
+    double med = 0.0, p99 = 0.0;
+    const int rc = full_tick((uint32_t)atoi(getenv("RTHS_FE_TICK_ONLY")), 3000, &n, &med, &p99);
+    printf("full tick at %u DOF: median %.1f us, p99 %.1f us\n", n, med, p99);
+    return rc ? 1 : 0;
+  }
   printf("## FE frame substructure (sparse one-solve KR-alpha, issue 14)\n\n");
   printf("2D elastic frames (elasticBeamColumn, Linear) with Steel01 zeroLength hinges at both ends of "
          "the beams of the lowest floors (tests/firmware/support/fe_frame.c), KR-alpha rho 0.8, "
@@ -271,6 +358,13 @@ int main(int argc, char **argv) {
     printf("| %u | %.2f | %.2f | %.2f | %.2f | %s |\n", M.n_eq, td, tsp, X.rep.dense_us,
            X.rep.sparse_us, X.rep.solver == RTHS_EXEC_FE_DENSE ? "dense" : "sparse");
   }
+  uint32_t tick_n = 0;
+  double tick_med = 0.0, tick_p99 = 0.0;
+  if (full_tick(7000, 3000, &tick_n, &tick_med, &tick_p99) == 0)
+    printf("\nFull tick at %u DOF (rths_exec_tick in RUNNING: sensor checks, safety filter, FE step, "
+           "command, telemetry), 3000 ticks: median %.1f us, p99 %.1f us\n", tick_n, tick_med, tick_p99);
+  else
+    printf("\nFull tick at 7000 DOF: failed (see stderr)\n");
   if (json) {
     FILE *fj = fopen(json, "w");
     if (fj) {
@@ -291,6 +385,8 @@ int main(int argc, char **argv) {
               have ? best.p99_us : 0.0);
       fprintf(fj, "  \"largest_median_us\": %.1f,\n  \"largest_hinges\": %u,\n  \"budget_us\": %.1f,\n",
               have ? best.med_us : 0.0, have ? best.hinges : 0, BUDGET_US);
+      fprintf(fj, "  \"full_tick_dof\": %u,\n  \"full_tick_median_us\": %.1f,\n  \"full_tick_p99_us\": %.1f,\n",
+              tick_n, tick_med, tick_p99);
       fprintf(fj, "  \"sizes\": [\n");
       for (int k = 0; k < 5; ++k)
         fprintf(fj,

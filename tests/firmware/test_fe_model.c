@@ -194,6 +194,15 @@ static void test_bad_descriptions_named(void **st) {
       expect_refused(&D2, RTHS_E_FE_ELEM_GEOM, "fe.elements", (int32_t)e);
       break;
     }
+  /* an element whose initial stiffness overflows (found by fuzz_fe_model) */
+  memcpy(&D2, &D, sizeof D);
+  for (uint32_t e = 0; e < ne; ++e)
+    if (D2.elems[e].d.type == RTHS_FE_ELASTIC_BEAM) {
+      D2.elems[e].d.E = 1e300;
+      D2.elems[e].d.A = 1e300;
+      expect_refused(&D2, RTHS_E_NONFINITE, "fe.elements", (int32_t)e);
+      break;
+    }
   /* a fiber section with no fibers, used by a dispBeamColumn */
   memcpy(&D2, &D, sizeof D);
   D2.n_secs = 1;

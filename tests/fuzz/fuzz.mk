@@ -32,7 +32,8 @@ FUZZ_CORE_CXX := $(wildcard firmware/src/la/*.cpp)
 FUZZ_CORE_OBJ := $(FUZZ_CORE_C:%.c=$(FUZZ_BUILD)/obj/%.o) $(FUZZ_CORE_CXX:%.cpp=$(FUZZ_BUILD)/obj/%.o)
 FUZZ_SUPPORT_C   := $(wildcard tests/fuzz/support_*.c) tests/firmware/support/blob_build.c \
                     tests/firmware/support/cfg_enc_gen.c \
-                    tests/firmware/support/cfg_build.c
+                    tests/firmware/support/cfg_build.c \
+                    tests/firmware/support/fe_frame.c tests/firmware/support/fe_blob.c
 FUZZ_SUPPORT_OBJ := $(FUZZ_SUPPORT_C:%.c=$(FUZZ_BUILD)/obj/%.o)
 FUZZ_NAMES    := $(patsubst tests/fuzz/fuzz_%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
 FUZZ_BINS     := $(FUZZ_NAMES:%=$(FUZZ_BUILD)/bin/fuzz_%)

@@ -111,3 +111,20 @@ def test_cli_lists_the_command():
     r = subprocess.run([str(RTHS), "import-opensees", "/nonexistent/x.py"], capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 1 and "no such file" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_star_import_and_zero_length_dir_6(tmp_path):
+    """`from openseespy.opensees import *` records like `import ... as ops`; zeroLength
+    -dir 6 is the 2D rotation (OpenSees), written as 3; 2D -dir 4/5 are refused."""
+    from rths.opensees_import import record_python
+    p = tmp_path / "star.py"
+    p.write_text("from openseespy.opensees import *\n"
+                 "wipe()\nmodel('basic', '-ndm', 2, '-ndf', 3)\n"
+                 "node(1, 0.0, 0.0); node(2, 0.0, 0.0)\nfix(1, 1, 1, 1)\nmass(2, 1.0, 1.0, 1.0)\n"
+                 "uniaxialMaterial('Elastic', 1, 1e3)\n"
+                 "element('zeroLength', 1, 1, 2, '-mat', 1, '-dir', 6)\n"
+                 "element('zeroLength', 2, 1, 2, '-mat', 1, '-dir', 5)\n")
+    res = translate(record_python(p))
+    assert [c["dirs"] for c in res.fe["elements"]] == [[3]]
+    assert len(res.unsupported) == 1 and res.unsupported[0].line == 9
+    assert "2D directions" in res.unsupported[0].reason

@@ -148,6 +148,14 @@ static rths_status add_ww(const uint32_t *eq, const double *w, uint32_t n, doubl
 /* which element matrices go into a triplet list */
 enum { T_K0_LIN_R = 1, T_K0_LIN_N = 2, T_K0_NL_R = 4, T_K0_NL_ALL = 8, T_C0 = 16, T_K0_ALL = 32 };
 
+static int32_t s_bad_elem; /* the element whose initial matrix is not finite, or -1 */
+
+static int all_finite(const double *x, uint32_t n) {
+  for (uint32_t i = 0; i < n; ++i)
+    if (!isfinite(x[i])) return 0;
+  return 1;
+}
+
 static rths_status elem_triplets(const rths_fe_desc *d, const int32_t *eqmap, uint32_t which,
                                  uint32_t *nt) {
   double K[36];
@@ -167,10 +175,18 @@ static rths_status elem_triplets(const rths_fe_desc *d, const int32_t *eqmap, ui
     rths_status s;
     if (take) {
       rths_fe_elem_initial_stiffness(el, K);
+      if (!all_finite(K, 36)) {
+        s_bad_elem = (int32_t)e;
+        return RTHS_E_NONFINITE;
+      }
       if ((s = add_elem_triplets(K, eq, nt)) != RTHS_OK) return s;
     }
     if (which & T_C0) {
       rths_fe_elem_initial_damping(el, K);
+      if (!all_finite(K, 36)) {
+        s_bad_elem = (int32_t)e;
+        return RTHS_E_NONFINITE;
+      }
       if ((s = add_elem_triplets(K, eq, nt)) != RTHS_OK) return s;
     }
   }
@@ -558,8 +574,17 @@ rths_status rths_fe_prepare(rths_fe_model *m, const rths_fe_desc *d, rths_fe_err
   rths_status s = validate(d, err, &n, &n_slots);
   if (s != RTHS_OK) return s;
   /* ordering on the pattern of P in the initial numbering */
+  s_bad_elem = -1;
   s = build_matrices(d, s_eq0, n, s_m0);
   if (s == RTHS_E_CAPACITY) FAIL(s, "fe (RTHS_SP_MAX_NNZ)", -1);
+  if (s == RTHS_E_NONFINITE && s_bad_elem >= 0) {
+    why_msg = "element: initial stiffness or damping not finite (parameters too large)";
+    FAIL(s, "fe.elements", s_bad_elem);
+  }
+  if (s == RTHS_E_NONFINITE) {
+    why_msg = "an assembled matrix entry is not finite (element, mass, damping or k_est / c_est too large)";
+    FAIL(s, "fe", -1);
+  }
   if (s != RTHS_OK) FAIL(s, "fe", -1);
   const rths_la_csr pat = rths_la_csr_view(&s_buf[B_PAT]);
   s = rths_la_sp_analyze(&s_sym, &pat, d->order, NULL);
