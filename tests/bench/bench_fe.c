@@ -257,7 +257,9 @@ int main(int argc, char **argv) {
   if (getenv("RTHS_FE_TICK_ONLY")) { /* just the full tick (a quick check) */
     uint32_t n = 0;
     double med = 0.0, p99 = 0.0;
-    const int rc = full_tick((uint32_t)atoi(getenv("RTHS_FE_TICK_ONLY")), 3000, &n, &med, &p99);
+    const char *nt = getenv("RTHS_FE_TICKS"); /* fewer ticks under callgrind */
+    const int rc = full_tick((uint32_t)atoi(getenv("RTHS_FE_TICK_ONLY")), nt ? (uint32_t)atoi(nt) : 3000u,
+                             &n, &med, &p99);
     printf("full tick at %u DOF: median %.1f us, p99 %.1f us\n", n, med, p99);
     return rc ? 1 : 0;
   }
