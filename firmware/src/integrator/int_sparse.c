@@ -5,6 +5,11 @@
  * one backward supernodal triangular solve (rths_la_sp_solve), three vector passes
  * (correct, commit).  No heap, no system call, no data-dependent branch beyond the
  * finiteness checks. */
+/* the per-step vector passes are element-wise (no reassociation, no contraction under
+ * -std=c11): vectorizing them changes no bit, and -O2's very-cheap cost model would not */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("tree-vectorize", "vect-cost-model=dynamic")
+#endif
 #include <math.h>
 #include <string.h>
 
@@ -119,11 +124,24 @@ rths_status rths_int_sp_prepare(rths_int_sp *it, const rths_int_config *cfg,
   return RTHS_OK;
 }
 
-/* 1 when every x[i] is finite: x - x is NaN for NaN and +-Inf (one pass, no branch) */
-static int all_finite(uint32_t n, const double *x) {
-  double s = 0.0;
-  for (uint32_t i = 0; i < n; ++i) s += x[i] - x[i];
-  return s == 0.0;
+/* 1 when every x[i] is finite: x - x is NaN for NaN and +-Inf (one pass, no branch).
+ * Eight independent partial sums: a single accumulator is bound by the add latency
+ * (~4 cycles per element; three checks per step were 3 % of a 7000-DOF step). */
+static int all_finite(uint32_t n, const double *restrict x) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0, s5 = 0.0, s6 = 0.0, s7 = 0.0;
+  uint32_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    s0 += x[i] - x[i];
+    s1 += x[i + 1] - x[i + 1];
+    s2 += x[i + 2] - x[i + 2];
+    s3 += x[i + 3] - x[i + 3];
+    s4 += x[i + 4] - x[i + 4];
+    s5 += x[i + 5] - x[i + 5];
+    s6 += x[i + 6] - x[i + 6];
+    s7 += x[i + 7] - x[i + 7];
+  }
+  for (; i < n; ++i) s0 += x[i] - x[i];
+  return ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7)) == 0.0;
 }
 
 rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v0,
@@ -168,7 +186,7 @@ rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v
   return RTHS_OK;
 }
 
-rths_status rths_int_sp_predict(rths_int_sp *it, double *u_next) {
+rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
   if (!it || !u_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_READY) return RTHS_E_INT_SEQUENCE;
@@ -215,8 +233,8 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *u_next) {
   return RTHS_OK;
 }
 
-static rths_status correct(rths_int_sp *it, const double *Q_eval, const double *F_next,
-                           int at_eval) {
+static rths_status correct(rths_int_sp *it, const double *restrict Q_eval,
+                           const double *restrict F_next, int at_eval) {
   if (!it || !Q_eval || !F_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_PREDICTED) return RTHS_E_INT_SEQUENCE;
@@ -244,15 +262,13 @@ static rths_status correct(rths_int_sp *it, const double *Q_eval, const double *
     rths_la_sp_solve(&it->sym, it->P, b, y, it->work);
     const double *restrict m = it->m, *restrict minv = it->minv, *restrict q = it->q[c];
     double *restrict p1 = it->p[t], *restrict q1 = it->q[t], *restrict a1 = it->a[t];
-    double chk = 0.0;
-    for (uint32_t i = 0; i < n; ++i) {
+    for (uint32_t i = 0; i < n; ++i) { /* no reduction here: the loop vectorizes */
       const double qn = q[i] + y[i], pn = p[i] + (b[i] - c2 * m[i] * y[i]) * ic1;
       q1[i] = qn;
       p1[i] = pn;
       a1[i] = pn * minv[i];
-      chk += (qn - qn) + (pn - pn);
     }
-    if (chk != 0.0 || chk != chk) return RTHS_E_INT_DIVERGED;
+    if (!all_finite(n, q1) || !all_finite(n, p1)) return RTHS_E_INT_DIVERGED;
   }
   memcpy(it->F[t], F_next, sizeof(double) * n);
   memcpy(it->Q[t], Q_eval, sizeof(double) * n);

@@ -5,6 +5,11 @@
  *
  * prepare is configuration-time code: static scratch, not reentrant.  Everything else is
  * allocation-free, I/O-free and bounded. */
+/* element-wise vector passes (no reassociation, no contraction under -std=c11):
+ * vectorizing them changes no bit; -O2's very-cheap cost model would not */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("tree-vectorize", "vect-cost-model=dynamic")
+#endif
 #include <math.h>
 #include <string.h>
 
@@ -774,8 +779,9 @@ rths_status rths_fe_internal_force(rths_fe_model *m, const double *u, const doub
   const double bk = m->beta_k, am = m->alpha_m;
   if (rayleigh && bk != 0.0) {
     /* K_lin_r (u + betaK v): restoring and stiffness-proportional damping in one product */
-    double *w = m->work;
-    for (uint32_t i = 0; i < n; ++i) w[i] = u[i] + bk * v[i];
+    double *restrict w = m->work; /* never one of u, v, Q (the model's own scratch) */
+    const double *restrict uu = u, *restrict vv = v;
+    for (uint32_t i = 0; i < n; ++i) w[i] = uu[i] + bk * vv[i];
     rths_la_csr_gemv(&Klr, w, Q, 0);
   } else {
     rths_la_csr_gemv(&Klr, u, Q, 0);
@@ -787,12 +793,16 @@ rths_status rths_fe_internal_force(rths_fe_model *m, const double *u, const doub
   if (rayleigh) {
     if (bk != 0.0 && m->n_rayleigh_nl > 0) {
       const rths_la_csr Knr = view(m, &m->K_nl_r);
-      double *w2 = m->work;
-      for (uint32_t i = 0; i < n; ++i) w2[i] = bk * v[i];
+      double *restrict w2 = m->work;
+      const double *restrict vv = v;
+      for (uint32_t i = 0; i < n; ++i) w2[i] = bk * vv[i];
       rths_la_csr_gemv(&Knr, w2, Q, 1);
     }
-    if (am != 0.0)
-      for (uint32_t i = 0; i < n; ++i) Q[i] += am * m->m[i] * v[i];
+    if (am != 0.0) {
+      double *restrict QQ = Q;
+      const double *restrict mm = m->m, *restrict vv = v;
+      for (uint32_t i = 0; i < n; ++i) QQ[i] += am * mm[i] * vv[i];
+    }
   }
   const uint32_t c = m->cur, t = 1u - c;
   for (uint32_t p = 0; p < m->n_nl; ++p) {
@@ -861,8 +871,9 @@ void rths_fe_load(const rths_fe_model *m, double t, double *F) {
   for (uint32_t k = 0; k < m->n_excite; ++k) {
     const double ag = m->excite[k].factor * rths_fe_series_value(m, m->excite[k].series, t);
     if (ag == 0.0) continue;
-    const double *mi = m->miota[k];
-    for (uint32_t i = 0; i < n; ++i) F[i] -= mi[i] * ag;
+    const double *restrict mi = m->miota[k];
+    double *restrict FF = F;
+    for (uint32_t i = 0; i < n; ++i) FF[i] -= mi[i] * ag;
   }
   for (uint32_t k = 0; k < m->n_patterns; ++k) {
     const double g = rths_fe_series_value(m, m->patterns[k].series, t);
