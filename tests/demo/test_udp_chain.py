@@ -242,7 +242,7 @@ def test_udp_watchdog_holds_on_a_silent_target(netns, tmp_path):
 
 def test_udp_interlock_holds_and_refuses_reset(netns, tmp_path):
     """The lab's E-stop chain opens during a run (emulator fault kind interlock, held for
-    the rest of the run, sent as measurement flag bit 0): HOLD with reason INTERLOCK (13),
+    the rest of the run, sent as measurement flag bit 0): HOLD with reason INTERLOCK (14),
     RESET refused with 704 while it is set, the target stays in HOLD."""
     import sys
     import tomllib
@@ -268,7 +268,7 @@ def test_udp_interlock_holds_and_refuses_reset(netns, tmp_path):
             t.load()
             t.arm_and_start()     # well before the peer's tick 4 s x 4096 (it counts from the target's start)
             st = t.wait_state("HOLD", "DONE", "ABORTED", timeout=20.0)
-            assert st.state_name == "HOLD" and st.fault == 13, (st.state_name, st.fault)
+            assert st.state_name == "HOLD" and st.fault == 14, (st.state_name, st.fault)
             with pytest.raises(CommandError) as e:
                 t.reset()
             assert e.value.code == 704

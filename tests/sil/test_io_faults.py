@@ -2,7 +2,7 @@
 docs/lab-io.md): the same SDOF test as test_faults.py, fault-free and with one fault.
 
   - interlock (the lab's hardware E-stop chain opens for 200 ticks): HOLD with the safety
-    reason INTERLOCK (13) on the very tick that reads the tripped input, ramp to hold, the
+    reason INTERLOCK (14) on the very tick that reads the tripped input, ramp to hold, the
     data before it bit-identical to the fault-free run; the run never leaves HOLD;
   - io_error for 5 ticks: the backend's read fails 5 times: 5 hal errors, 5 stale periods
     (the loop's counters, rths_sil_io: the ones rths-target reports), bridged with the
@@ -14,7 +14,7 @@ import numpy as np
 
 from test_faults import RATE, check_trip, fault, fault_tick, run
 
-INTERLOCK, SENSOR_LOST = 13, 12
+INTERLOCK, SENSOR_LOST = 14, 12   # rths_safe_reason (firmware/include/rths/safety.h)
 
 
 def test_interlock_is_a_hold_with_its_own_reason():

@@ -30,14 +30,19 @@ uint32_t rths_exec_telem_select(const rths_exec *x, uint16_t *idx, uint32_t cap)
       n = put(idx, cap, n, b + (RTHS_TC_ACT0_I_CMD - RTHS_TC_ACT0_TARGET));
       n = put(idx, cap, n, b + (RTHS_TC_ACT0_I_MEAS - RTHS_TC_ACT0_TARGET));
     }
+    if (s->has_cal || s->zero_ticks > 0) /* act{k}.force_zero: the zeroing step's offset */
+      n = put(idx, cap, n, b + (RTHS_TC_ACT0_FORCE_ZERO - RTHS_TC_ACT0_TARGET));
   }
   if (s->n_act > 0 && s->act[0].comp_kind == RTHS_CFG_COMPENSATOR_ATS) {
     for (uint32_t k = RTHS_TC_ATS_A0; k <= RTHS_TC_ATS_DELAY; ++k) n = put(idx, cap, n, k);
   }
-  for (uint32_t i = 0; i < s->n_monitor && i < RTHS_MAX_MONITOR; ++i) n = put(idx, cap, n, RTHS_TC_MON0 + i);
+  /* monitored DOFs; an FE frame's recorders take the same channels (exec_fe_hook.c) */
+  uint32_t n_mon = s->n_monitor;
+  if (s->has_fe && s->fe_step.fe) n_mon = s->fe_step.fe->n_rec;
+  for (uint32_t i = 0; i < n_mon && i < RTHS_MAX_MONITOR; ++i) n = put(idx, cap, n, RTHS_TC_MON0 + i);
   if (s->n_act > 0 && s->act[0].has_iff) n = put(idx, cap, n, RTHS_TC_IFF_QD);
   if (s->n_act > 0 && s->act[0].has_mr) n = put(idx, cap, n, RTHS_TC_MR_F_DESIRED);
-  if (s->has_model) n = put(idx, cap, n, RTHS_TC_AG);
+  if (s->has_model || (s->has_fe && s->fe_step.fe && s->fe_step.fe->n_excite > 0)) n = put(idx, cap, n, RTHS_TC_AG);
   n = put(idx, cap, n, RTHS_TC_TICK_NS);
   if (s->has_ind) {
     n = put(idx, cap, n, RTHS_TC_IND_RATIO);

@@ -44,11 +44,11 @@ import argparse
 import sys
 
 from .. import __version__
-from . import analysis, characterize, keys, run, sim, sweep, target
+from . import analysis, characterize, keys, opensees, run, sim, sweep, target
 from ..monitor import cli as control_room  # rths monitor, spy, replay
 from .common import EXIT_DISK, EXIT_FAIL, EXIT_USAGE, link_exit
 
-GROUPS = (analysis, characterize, keys, sweep, sim, run, target, control_room)  # order of the help listing
+GROUPS = (analysis, characterize, keys, sweep, sim, run, target, opensees, control_room)  # order of the help listing
 
 
 def build_parser():
