@@ -81,6 +81,22 @@ CASES = [
     ("k_est = 1e5", 'k_est = "100 kN/m"', "k_est = 1e5", "actuator[0].k_est"),
     ("mass = [1000]", 'mass = ["1000 kg"]', "mass = [1000]", "structure.mass"),
     ("amplitude = 1000", 'amplitude = "1 kN"', "amplitude = 1000", "load[0].amplitude"),
+    # more traps a careless user falls into (wrong dimension, wrong type, out of range)
+    ("duration in kg", 'duration = "2 s"', 'duration = "2 kg"', "test.duration"),
+    ("k_est as a force", 'k_est = "100 kN/m"', 'k_est = "100 kN"', "actuator[0].k_est"),
+    ("bare tick rate", 'tick = "4096 Hz"', "tick = 4096", "rates.tick"),
+    ("tick rate below the ISR range", 'tick = "4096 Hz"', 'tick = "100 Hz"', "rates.tick"),
+    ("negative stroke", 'stroke = "0.2 m"', 'stroke = "-0.2 m"', "actuator[0].limits.stroke"),
+    ("velocity = true", 'velocity = "1 m/s"', "velocity = true", "actuator[0].limits.velocity"),
+    ("force NaN", 'force = "10 kN"', 'force = "nan N"', "actuator[0].limits.force"),
+    ("actuator on DOF 7 of 1", 'between = ["ground", 1]', 'between = ["ground", 7]', "actuator[0].between"),
+    ("unknown compensator", 'kind = "ats"', 'kind = "mff2"', "actuator[0].compensator.kind"),
+    ("negative expected delay", 'expected_delay = "10 ms"', 'expected_delay = "-5 ms"',
+     "actuator[0].ats.expected_delay"),
+    ("monitor DOF 1.5", "dofs = [1]", "dofs = [1.5]", "monitor.dofs"),
+    ("load on DOF 0", 'type = "sine_train"\ndof = 1', 'type = "sine_train"\ndof = 0', "load[0].dof"),
+    ("zero load period", 'period = "0.5 s"', 'period = "0 s"', "load[0].period"),
+    ("a schema from the future", 'name = "inputs"', 'name = "inputs"\nschema = 99', "test.schema"),
 ]
 
 
