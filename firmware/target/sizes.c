@@ -1,15 +1,60 @@
 /* sizes.c -- prints the compile-time capacities and the static size of the firmware
- * context (make sizes; make test prints it too). */
+ * context by part (make sizes; make test prints it too): what a configuration slot holds
+ * for the tick, the telemetry ring, and -- outside the context, once per process -- the
+ * configuration-time scratch of staging and of the integrator's preparation. */
+#include <stddef.h>
 #include <stdio.h>
+
 #include "rths/exec.h"
+
+#define MEMBER(T, f) sizeof(((T *)0)->f)
+
+static void row(int indent, const char *what, size_t bytes) {
+  printf("  %*s%-*s %12zu B %9.3f MiB\n", indent, "", 58 - indent, what, bytes,
+         (double)bytes / (1024.0 * 1024.0));
+}
+
 int main(void) {
   printf("firmware limits: MAX_DOF=%d MAX_ACT=%d MAX_ELEM=%d MAX_LOAD_SAMPLES=%d "
-         "MAX_ATS_WINDOW=%d TELEM_RING=%d x %d channels\n",
+         "MAX_ATS_WINDOW=%d TELEM_RING=%d x %d channels INT_POOL_MATS=%d "
+         "INT_TANGENT_MAX_DOF=%d\n",
          RTHS_MAX_DOF, RTHS_MAX_ACT, RTHS_MAX_ELEM, RTHS_MAX_LOAD_SAMPLES, RTHS_MAX_ATS_WINDOW,
-         RTHS_TELEM_RING, RTHS_TELEM_CHANNELS);
+         RTHS_TELEM_RING, RTHS_TELEM_CHANNELS, RTHS_INT_POOL_MATS, RTHS_INT_TANGENT_MAX_DOF);
   printf("firmware context: sizeof(rths_exec) = %zu bytes (%.2f MiB), of which telemetry ring "
          "%zu bytes, one configuration slot %zu bytes\n",
          sizeof(rths_exec), (double)sizeof(rths_exec) / (1024.0 * 1024.0), sizeof(rths_telem_ring),
          sizeof(rths_exec_slot));
+  const size_t slot = sizeof(rths_exec_slot), model = MEMBER(rths_exec_slot, model),
+               integ = MEMBER(rths_exec_slot, integ), act = MEMBER(rths_exec_slot, act);
+  const size_t m_klin = MEMBER(rths_model, K_lin), m_samp = MEMBER(rths_model, samples),
+               m_elem = MEMBER(rths_model, elem) + MEMBER(rths_model, committed) +
+                        MEMBER(rths_model, trial);
+  const size_t pool = MEMBER(rths_integrator, pool);
+  printf("by part (the run state: what the tick reads; dense path):\n");
+  row(0, "sizeof(rths_exec)", sizeof(rths_exec));
+  row(2, "telemetry ring (RTHS_TELEM_RING samples)", sizeof(rths_telem_ring));
+  row(2, "configuration slots (2, active + standby)", 2 * slot);
+  row(4, "dense model run state (per slot)", model);
+  row(6, "K_lin (n x n at RTHS_MAX_DOF)", m_klin);
+  row(6, "load samples (RTHS_MAX_LOAD_SAMPLES)", m_samp);
+  row(6, "elements, committed + trial states", m_elem);
+  row(6, "loads, omega, M iota, the rest", model - m_klin - m_samp - m_elem);
+  row(4, "dense integrator (per slot)", integ);
+  row(6, "matrix pool (RTHS_INT_POOL_MATS padded matrices)", pool);
+  row(6, "state vectors, envelopes", integ - pool);
+  row(4, "actuators (ATS windows, compensators, controllers)", act);
+  row(4, "the rest (K_T at RTHS_INT_TANGENT_MAX_DOF, step vectors)", slot - model - integ - act);
+  row(2, "decoded records (rths_cfg, views into the blob)", MEMBER(rths_exec, stage));
+  row(2, "mailbox, status, safety state, the rest",
+      sizeof(rths_exec) - sizeof(rths_telem_ring) - 2 * slot - MEMBER(rths_exec, stage));
+  printf("FE parts: none in this build (the FE frame path is not linked)\n");
+  printf("outside the context (configuration-time scratch, static, one per process):\n");
+  row(2, "staging: model description + rths_model_mats", rths_exec_stage_scratch_bytes());
+  row(2, "integrator preparation (work matrices + pool being built)", rths_int_scratch_bytes());
+#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
+    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512
+  printf("round 1 (before issue 17) at these capacities, 67 channels: sizeof(rths_exec) = 25322880 "
+         "bytes (24.15 MiB), 8804224 per slot; staging scratch in the context\n");
+#endif
   return 0;
 }

@@ -1,6 +1,7 @@
 /* sil.c -- lockstep SIL runner: rths_exec_tick + rths_emu_step in one loop.
  * Deterministic: no clocks, no threads; the emulator's PRNG is seeded from the blob. */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -12,6 +13,7 @@
 
 struct rths_sil {
   rths_exec exec;          /* the firmware context, exactly as on the target */
+  void *raw;               /* the allocation (calloc) this struct is aligned in */
   rths_emu *emu;
   rths_emu_config ecfg;
   rths_emu_meas meas;
@@ -26,15 +28,18 @@ static void one_tick(rths_sil *s, rths_hal_out *out);
 
 rths_sil *rths_sil_create(const uint8_t *blob, uint32_t len, const char **err, int *code) {
   static const char *k_nomem = "out of memory";
-  /* the firmware context is 64-byte aligned (telemetry ring): calloc is not enough */
-  const size_t sz = (sizeof(rths_sil) + 63u) & ~(size_t)63u;
-  rths_sil *s = aligned_alloc(64, sz);
-  if (s) memset(s, 0, sz);
-  if (!s) {
+  /* The firmware context is 64-byte aligned (telemetry ring): aligned inside a calloc
+   * block.  calloc hands out fresh zero pages for a block this size (mmap) without
+   * writing them, and rths_exec_init_zeroed does not write them either: a run touches
+   * only the memory its configuration uses, not the context's capacity (12 MiB). */
+  void *raw = calloc(1, sizeof(rths_sil) + 64u);
+  if (!raw) {
     if (err) *err = k_nomem;
     return NULL;
   }
-  rths_status st = rths_exec_init(&s->exec);
+  rths_sil *s = (rths_sil *)(((uintptr_t)raw + 63u) & ~(uintptr_t)63u);
+  s->raw = raw;
+  rths_status st = rths_exec_init_zeroed(&s->exec);
   if (st == RTHS_OK) st = rths_exec_stage_blob(&s->exec, blob, len);
   const char *what = NULL;
   if (st == RTHS_OK) st = rths_sil_emu_config(blob, len, &s->ecfg, &what);
@@ -43,7 +48,7 @@ rths_sil *rths_sil_create(const uint8_t *blob, uint32_t len, const char **err, i
     if (err) *err = what ? what : rths_status_str(st);
     if (code) *code = (int)st;
     if (s->emu) rths_emu_destroy(s->emu);
-    free(s);
+    free(s->raw);
     return NULL;
   }
   s->rate = 1.0 / s->ecfg.dt;
@@ -62,7 +67,7 @@ rths_sil *rths_sil_create(const uint8_t *blob, uint32_t len, const char **err, i
 void rths_sil_destroy(rths_sil *s) {
   if (!s) return;
   if (s->emu) rths_emu_destroy(s->emu);
-  free(s);
+  free(s->raw);
 }
 
 /* One lockstep period: last readings -> tick -> one emulator step. */

@@ -1,6 +1,7 @@
 /* sil_check.c -- stage a blob through the firmware's own configuration code, without
  * running it (rths_sil_check): the host's `rths compile` refuses exactly what a target
  * would refuse, with the firmware's message and the TOML key it names. */
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,12 +18,15 @@ static _Thread_local rths_exec *g_x;
 int rths_sil_check(const uint8_t *blob, uint32_t len, char *msg, uint32_t cap) {
   if (msg && cap) msg[0] = '\0';
   if (!g_x) {
-    g_x = aligned_alloc(64, (sizeof(rths_exec) + 63u) & ~(size_t)63u);
-    if (!g_x) {
+    /* calloc: zero pages that are touched only as far as the staged configurations go
+     * (aligned inside the block; the context lives as long as the thread) */
+    void *raw = calloc(1, sizeof(rths_exec) + 64u);
+    if (!raw) {
       if (msg && cap) snprintf(msg, cap, "out of memory");
       return (int)RTHS_E_CAPACITY;
     }
-    if (rths_exec_init(g_x) != RTHS_OK) return (int)RTHS_E_NULL;
+    g_x = (rths_exec *)(((uintptr_t)raw + 63u) & ~(uintptr_t)63u);
+    if (rths_exec_init_zeroed(g_x) != RTHS_OK) return (int)RTHS_E_NULL;
   }
   rths_status st = rths_exec_stage_blob(g_x, blob, len);
   if (st != RTHS_OK) {

@@ -16,6 +16,7 @@
 
 static rths_model_desc D;
 static rths_model M, SNAP;
+static rths_model_mats MX; /* configuration-time matrices (scratch) */
 
 enum { E_LIN, E_BIL, E_BW, E_CU, E_VT, E_MX, N_EL };
 
@@ -231,7 +232,7 @@ static const row_info prep_rows[] = {PREP_CASES(ROW_TAB) KNOWN_CASES(KROW_TAB)};
 static void test_baseline_prepares(void **st) {
   (void)st;
   baseline(&D);
-  assert_ok(rths_model_prepare(&M, &D));
+  assert_ok(rths_model_prepare(&M, &D, &MX));
   assert_int_equal(M.prepared, 1);
   assert_int_equal(M.n, 3);
   memcpy(&SNAP, &M, sizeof M);
@@ -243,7 +244,7 @@ static void test_prepare_rows(void **st) {
   for (size_t i = 0; i < N_PREP; ++i) {
     baseline(&D);
     mutate(i, &D);
-    const rths_status got = rths_model_prepare(&M, &D);
+    const rths_status got = rths_model_prepare(&M, &D, &MX);
     CORPUS_EXPECT(prep_rows[i].name, got, prep_rows[i].want, prep_rows[i].bug);
     if (got != RTHS_OK && memcmp(&M, &SNAP, sizeof M) != 0) {
       print_error("case '%s': rejected description changed the model\n", prep_rows[i].name);

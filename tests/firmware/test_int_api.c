@@ -231,8 +231,14 @@ static void test_tangent_errors(void **st) {
     for (uint32_t q = 0; q < n * n; ++q)
       X[q] = -(0.5 / (0.25 * 0.01)) * C[q] - M[q] / (0.25 * 1e-4) + (rank1 ? 1e3 : 0.0);
     assert_int_equal(rths_int_set_tangent(&g_it, X), RTHS_E_INT_SINGULAR);
-    /* matrices and state unchanged (tK/tI/tP are the update's scratch) */
-    assert_int_equal(memcmp(g_it.pool, g_snap.pool, sizeof g_it.pool), 0);
+    /* matrices and state unchanged: the per-step matrices lie before the tangent region
+     * (o_tan: copies of M and C, the update's scratch Kbar / inverse / new Pn, then the
+     * prepare-time Pn) */
+    assert_true(g_it.o_tan != (size_t)-1);
+    assert_int_equal(memcmp(g_it.pool, g_snap.pool, sizeof(double) * g_it.o_tan), 0);
+    assert_int_equal(memcmp(g_it.pool + g_it.o_tan, g_snap.pool + g_it.o_tan, sizeof(double) * 2 * n * n), 0);
+    const size_t p0 = g_it.o_tan + 4 * n * n + 3 * RTHS_INT_PAD(n) * n;
+    assert_int_equal(memcmp(g_it.pool + p0, g_snap.pool + p0, sizeof(double) * 3 * RTHS_INT_PAD(n) * n), 0);
     assert_int_equal(memcmp(g_it.u, g_snap.u, sizeof g_it.u), 0);
     assert_int_equal(g_it.phase, g_snap.phase);
     assert_int_equal(g_it.tangent_set, g_snap.tangent_set);

@@ -126,11 +126,26 @@ static void test_fused_equals_baseline(void **st) {
   print_message("fused == baseline: %ld values compared\n", g_compared);
 }
 
-/* at the capacity, the KR path of the bench (lumped mass, banded damping) */
+/* at the capacity, the KR path of the bench (lumped mass, banded damping); a consistent
+ * mass (6 pool matrices: alpha1, Q, G2, G1, M^-1, M^-1 C) at the largest n the pool
+ * (RTHS_INT_POOL_MATS) holds -- larger ones are refused, nothing is half prepared */
 static void test_fused_equals_baseline_capacity(void **st) {
   (void)st;
   run_case(RTHS_INT_MKR_ALPHA, RTHS_MAX_DOF, 0, 1, 20);
-  run_case(RTHS_INT_KR_ALPHA, RTHS_MAX_DOF, 1, 1, 10);
+  uint32_t n = RTHS_MAX_DOF;
+  for (;; --n) {
+    model(n, 1, 1);
+    rths_int_config c;
+    rths_int_config_init(&c, RTHS_INT_KR_ALPHA, 5e-3);
+    const rths_status s = rths_int_prepare(&g_f, &c, n, M, C, K, C);
+    if (s == RTHS_OK) break;
+    assert_int_equal(s, RTHS_E_CAPACITY);
+    assert_true(n > 1);
+  }
+  assert_true(6u * RTHS_INT_PAD(n) * n <= RTHS_INT_POOL_DOUBLES);
+  assert_true(n == RTHS_MAX_DOF || 6u * RTHS_INT_PAD(n + 1) * (n + 1) > RTHS_INT_POOL_DOUBLES);
+  print_message("consistent-mass KR-alpha: largest n in the pool %u\n", n);
+  run_case(RTHS_INT_KR_ALPHA, n, 1, 1, 10);
 }
 
 /* the envelope: a banded damping matrix is read only inside its band */

@@ -10,6 +10,7 @@
 
 static rths_model_desc D;
 static rths_model M;
+static rths_model_mats MX; /* configuration-time matrices (scratch) */
 
 /* seed 003 10-story frame: the ramp acts at the top floor (eq. 25), T1 = 1 s */
 static void test_ramp_and_sine_train(void **st) {
@@ -40,7 +41,7 @@ static void test_ramp_and_sine_train(void **st) {
   D.loads[1].period = Tw;
   D.loads[1].n_cycles = 3;
   D.loads[1].dist[2] = 1.0;
-  assert_ok(rths_model_prepare(&M, &D));
+  assert_ok(rths_model_prepare(&M, &D, &MX));
   const double ts[] = {0.0, 0.3, 1.0, 1.999, 2.0, 2.0001, 7.5, 29.0, 30.0, 30.01, 100.0};
   double F[10];
   for (size_t k = 0; k < sizeof ts / sizeof ts[0]; ++k) {
@@ -59,7 +60,7 @@ static void test_ramp_and_sine_train(void **st) {
   assert_close(F[2], q0, TOL_LOAD * q0);     /* t = Tw/4 */
   /* a start time shifts the pattern */
   D.loads[0].t0 = 1.0;
-  assert_ok(rths_model_prepare(&M, &D));
+  assert_ok(rths_model_prepare(&M, &D, &MX));
   rths_model_load(&M, 2.0, F);
   assert_close(F[n - 1], p0 * 0.5, TOL_LOAD * p0);
   rths_model_load(&M, 0.5, F);
@@ -96,7 +97,7 @@ static void test_ground_motion_and_table(void **st) {
   D.loads[0].count = 3;
   D.loads[0].dt = 0.5;
   D.loads[0].dist[1] = 1.0;
-  assert_ok(rths_model_prepare(&M, &D));
+  assert_ok(rths_model_prepare(&M, &D, &MX));
   assert_false(M.M_diag);
   assert_close(M.Miota[0], 2.5, 1e-15);
   assert_close(M.Miota[1], 1.5, 1e-15);

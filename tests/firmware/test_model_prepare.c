@@ -15,6 +15,7 @@
 
 static rths_model_desc D;
 static rths_model M1, SNAP;
+static rths_model_mats MX; /* the configuration-time matrices of M1 */
 static double Phi[RTHS_MAX_DOF * RTHS_MAX_DOF], W2[RTHS_MAX_DOF];
 static double KT[RTHS_MAX_DOF * RTHS_MAX_DOF];
 
@@ -71,13 +72,13 @@ static void test_seed001_wall(void **st) {
   D.act[0].dof_j = 0;
   D.act[0].k_est = k0;
   for (uint32_t i = 0; i < n; ++i) D.iota[i] = 1.0;
-  assert_ok(rths_model_prepare(&M1, &D));
+  assert_ok(rths_model_prepare(&M1, &D, &MX));
   assert_true(M1.M_diag && M1.K_lin_zero);
   /* K_IP is seed 001 eq. 5 with k1^e = k2 = k3 = K0 */
   const double Kref[9] = {2 * k0, -k0, 0, -k0, 2 * k0, -k0, 0, -k0, k0};
-  for (int q = 0; q < 9; ++q) assert_close(M1.K_IP[q], Kref[q], TOL_ASM * k0);
+  for (int q = 0; q < 9; ++q) assert_close(MX.K_IP[q], Kref[q], TOL_ASM * k0);
   /* K_init excludes the specimen: the first story has no numerical stiffness */
-  assert_close(M1.K_init[0], k0, TOL_ASM * k0);
+  assert_close(MX.K_init[0], k0, TOL_ASM * k0);
   /* uniform 3-DOF shear building: w_r = 2 sqrt(k/m) sin((2r-1) pi / (2 (2n+1))) */
   for (uint32_t r = 1; r <= n; ++r)
     assert_rel(M1.omega[r - 1], 2 * sqrt(k0 / mass) * sin((2.0 * r - 1) * RTHS_PI / 14.0), 1e-12);
@@ -87,10 +88,10 @@ static void test_seed001_wall(void **st) {
   /* xi_r = a0/(2 w_r) + a1 w_r/2 = zeta at both modes, and from phi^T C phi */
   assert_close(M1.a0 / (2 * w1) + M1.a1 * w1 / 2, 0.05, TOL_RAYLEIGH);
   assert_close(M1.a0 / (2 * w2) + M1.a1 * w2 / 2, 0.05, TOL_RAYLEIGH);
-  assert_ok(rths_la_gen_eig(n, M1.K_IP, M1.M, W2, Phi));
-  assert_close(modal_xi(n, M1.C, Phi, sqrt(W2[0])), 0.05, TOL_RAYLEIGH);
-  assert_close(modal_xi(n, M1.C, Phi + n, sqrt(W2[1])), 0.05, TOL_RAYLEIGH);
-  assert_true(modal_xi(n, M1.C, Phi + 2 * n, sqrt(W2[2])) > 0.05); /* stiffness-prop. */
+  assert_ok(rths_la_gen_eig(n, MX.K_IP, D.M, W2, Phi));
+  assert_close(modal_xi(n, MX.C, Phi, sqrt(W2[0])), 0.05, TOL_RAYLEIGH);
+  assert_close(modal_xi(n, MX.C, Phi + n, sqrt(W2[1])), 0.05, TOL_RAYLEIGH);
+  assert_true(modal_xi(n, MX.C, Phi + 2 * n, sqrt(W2[2])) > 0.05); /* stiffness-prop. */
 }
 
 /* Seed 003: 10-story shear frame, m = 1 kg, k = m (w1 / (2 sin(pi/42)))^2 for f1 = 1 Hz
@@ -118,18 +119,18 @@ static void test_seed003_frame(void **st) {
     D.zeta = 0.02;
     D.mode_a = 1;
     D.mode_b = 3;
-    assert_ok(rths_model_prepare(&M1, &D));
+    assert_ok(rths_model_prepare(&M1, &D, &MX));
     const double f1 = M1.omega[0] / (2 * RTHS_PI);
     if (pass == 0) assert_rel(f1, 1.0, TOL_F1);
     else assert_close(f1, 1.000, 5e-5); /* the seed's rounded k: f1 = 1.000 Hz */
     const double wa = M1.omega[0], wb = M1.omega[2];
     assert_close(M1.a0 / (2 * wa) + M1.a1 * wa / 2, 0.02, TOL_RAYLEIGH);
     assert_close(M1.a0 / (2 * wb) + M1.a1 * wb / 2, 0.02, TOL_RAYLEIGH);
-    assert_ok(rths_la_gen_eig(n, M1.K_IP, M1.M, W2, Phi));
-    assert_close(modal_xi(n, M1.C, Phi, wa), 0.02, TOL_RAYLEIGH);
-    assert_close(modal_xi(n, M1.C, Phi + 2 * n, wb), 0.02, TOL_RAYLEIGH);
+    assert_ok(rths_la_gen_eig(n, MX.K_IP, D.M, W2, Phi));
+    assert_close(modal_xi(n, MX.C, Phi, wa), 0.02, TOL_RAYLEIGH);
+    assert_close(modal_xi(n, MX.C, Phi + 2 * n, wb), 0.02, TOL_RAYLEIGH);
     /* between the two modes the Rayleigh ratio is below zeta */
-    assert_true(modal_xi(n, M1.C, Phi + n, M1.omega[1]) < 0.02);
+    assert_true(modal_xi(n, MX.C, Phi + n, M1.omega[1]) < 0.02);
   }
 }
 
@@ -244,7 +245,7 @@ static void test_rejections_leave_model_unchanged(void **st) {
       {m_sine, RTHS_E_MODEL_LOAD, "sine n_cycles 0"},
   };
   base_desc();
-  assert_ok(rths_model_prepare(&M1, &D));
+  assert_ok(rths_model_prepare(&M1, &D, &MX));
   /* advance the prepared model so that its state is not the virgin one */
   double u[3] = {0.01, 0.02, 0.03}, v[3] = {0, 0, 0}, R[3];
   assert_ok(rths_model_restoring(&M1, u, v, 0.01, R));
@@ -253,12 +254,13 @@ static void test_rejections_leave_model_unchanged(void **st) {
   for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
     base_desc();
     cases[c].f();
-    const rths_status s = rths_model_prepare(&M1, &D);
+    const rths_status s = rths_model_prepare(&M1, &D, &MX);
     if (s != cases[c].code) print_error("case '%s': got %d\n", cases[c].what, (int)s);
     assert_int_equal(s, cases[c].code);
     assert_int_equal(memcmp(&SNAP, &M1, sizeof(SNAP)), 0);
   }
-  assert_int_equal(rths_model_prepare(NULL, &D), RTHS_E_NULL);
+  assert_int_equal(rths_model_prepare(NULL, &D, &MX), RTHS_E_NULL);
+  assert_int_equal(rths_model_prepare(&M1, &D, NULL), RTHS_E_NULL);
 }
 
 /* restoring force, tangent and actuator map on a 3-DOF model against hand assembly */
@@ -276,16 +278,16 @@ static void test_restoring_tangent_actuators(void **st) {
   D.act[0].dof_j = 2;
   D.act[0].c_est = 3.0;
   D.act[0].force_scale = 2.5;
-  assert_ok(rths_model_prepare(&M1, &D));
+  assert_ok(rths_model_prepare(&M1, &D, &MX));
   /* K_init = K_lin + 50 w01 w01^T + 1000 e2 e2^T; K_IP adds 10 w12 w12^T */
-  assert_close(M1.K_init[0], 350.0, 1e-12);
-  assert_close(M1.K_init[1 + 1 * 3], 250.0, 1e-12);
-  assert_close(M1.K_init[0 + 1 * 3], -150.0, 1e-12);
-  assert_close(M1.K_init[2 + 2 * 3], 1100.0, 1e-12);
-  assert_close(M1.K_IP[2 + 2 * 3], 1110.0, 1e-12);
-  assert_close(M1.K_IP[1 + 2 * 3], -110.0, 1e-12);
-  assert_close(M1.C_IP[2 + 2 * 3] - M1.C[2 + 2 * 3], 3.0, 1e-12);
-  assert_close(M1.C_IP[1 + 2 * 3] - M1.C[1 + 2 * 3], -3.0, 1e-12);
+  assert_close(MX.K_init[0], 350.0, 1e-12);
+  assert_close(MX.K_init[1 + 1 * 3], 250.0, 1e-12);
+  assert_close(MX.K_init[0 + 1 * 3], -150.0, 1e-12);
+  assert_close(MX.K_init[2 + 2 * 3], 1100.0, 1e-12);
+  assert_close(MX.K_IP[2 + 2 * 3], 1110.0, 1e-12);
+  assert_close(MX.K_IP[1 + 2 * 3], -110.0, 1e-12);
+  assert_close(MX.C_IP[2 + 2 * 3] - MX.C[2 + 2 * 3], 3.0, 1e-12);
+  assert_close(MX.C_IP[1 + 2 * 3] - MX.C[1 + 2 * 3], -3.0, 1e-12);
   const double u[3] = {0.01, -0.02, 0.05}, v[3] = {0.1, 0.2, 0.3};
   double R[3];
   assert_ok(rths_model_restoring(&M1, u, v, 0.01, R));
@@ -360,7 +362,7 @@ static void test_no_heap_all_elements(void **st) {
   D.loads[0].n_cycles = 3; D.loads[0].dist[5] = 1;
   D.loads[1].kind = RTHS_LOAD_TABLE; D.loads[1].amplitude = 2; D.loads[1].dt = 0.02;
   D.loads[1].count = 500; D.loads[1].offset = 100; D.loads[1].dist[2] = 1;
-  assert_ok(rths_model_prepare(&M1, &D));
+  assert_ok(rths_model_prepare(&M1, &D, &MX));
   double u[6], v[6], R[6], F[6], da[1];
   const double dt = 1.0 / 1024, fm[1] = {1.0};
   int bad = 0;

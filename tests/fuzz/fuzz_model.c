@@ -21,6 +21,7 @@
 
 static rths_model_desc D;
 static rths_model M, SNAP; /* SNAP == M between inputs */
+static rths_model_mats MX; /* configuration-time matrices (scratch) */
 static uint8_t gen[65536];
 
 static int decode_code_ok(rths_status s) {
@@ -112,7 +113,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   }
   if (decode(gen, len) != RTHS_OK) return 0;
 
-  const rths_status s = rths_model_prepare(&M, &D);
+  const rths_status s = rths_model_prepare(&M, &D, &MX);
   FZ_CHECK(prepare_code_ok(s), "prepare code %d", (int)s);
   if (s != RTHS_OK) {
     FZ_CHECK(memcmp(&M, &SNAP, sizeof M) == 0, "rejected prepare (code %d) changed the model",
@@ -123,8 +124,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   FZ_CHECK(M.prepared == 1 && M.n == n, "prepared %d n %u", M.prepared, M.n);
   /* K1: a subnormal mass passes the SPD check and gives omega = Inf; huge finite
    * entries can overflow K_IP / C_IP.  prepare should reject both. */
-  const int fin = fz_finite_all(M.omega, n) && fz_finite_all(M.K_IP, (size_t)n * n) &&
-                  fz_finite_all(M.C_IP, (size_t)n * n) && isfinite(M.a0) && isfinite(M.a1);
+  const int fin = fz_finite_all(M.omega, n) && fz_finite_all(MX.K_IP, (size_t)n * n) &&
+                  fz_finite_all(MX.C_IP, (size_t)n * n) && isfinite(M.a0) && isfinite(M.a1);
   FZ_KNOWN("K1", fin, "accepted model with non-finite omega/K_IP/C_IP (n %u, M00 %g)", n, D.M[0]);
   if (!fin) {
     rths_model_reset(&M);

@@ -24,6 +24,7 @@
 #ifndef RTHS_EXEC_H
 #define RTHS_EXEC_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include "rths/hal.h"
 #include "rths/limits.h"
@@ -77,6 +78,11 @@ typedef struct {
 
 RTHS_MUST_CHECK rths_status rths_exec_init(rths_exec *x);
 
+/* rths_exec_init for a context whose bytes are all zero already (static storage, or
+ * calloc): the same, without writing the whole context, so that only the memory the
+ * staged configurations use is ever touched (resident), not the capacity. */
+RTHS_MUST_CHECK rths_status rths_exec_init_zeroed(rths_exec *x);
+
 /* comm thread: decode + validate + prepare into the standby slot.  Rejected: the
  * standby slot is marked empty, the active configuration is untouched. */
 RTHS_MUST_CHECK rths_status rths_exec_stage_blob(rths_exec *x, const uint8_t *blob, uint32_t len);
@@ -86,6 +92,11 @@ const char *rths_exec_stage_why(const rths_exec *x);
 /* comm thread: after a rejected stage, the TOML key of the field (constant, or NULL) and
  * the index of its record (actuator / list position, -1 none). */
 const char *rths_exec_stage_key(const rths_exec *x, int32_t *index);
+
+/* Bytes of the staging scratch (the model description and its configuration-time
+ * matrices): static, one per process, shared by both slots of every context; not part of
+ * sizeof(rths_exec) (make sizes reports both). */
+size_t rths_exec_stage_scratch_bytes(void);
 
 /* The numerical substructure's description from decoded records (rths_cfg_decode):
  * what staging feeds to rths_model_prepare.  RTHS_E_CAPACITY when the ground motion and

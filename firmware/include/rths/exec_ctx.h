@@ -89,9 +89,11 @@ typedef struct {
   rths_exec_act act[RTHS_MAX_ACT];
   rths_safe_config safe_cfg;
   uint32_t stale_max;              /* sensor timeout, ticks */
-  /* scratch of the step (RT thread only) */
+  /* scratch of the step (RT thread only); K_T: the NEWMARK_MOD tangent, refactored only
+   * for n <= RTHS_INT_TANGENT_MAX_DOF (rths_int_set_tangent), so held at that size */
   double u1[RTHS_MAX_DOF], v1[RTHS_MAX_DOF], Rnum[RTHS_MAX_DOF], R[RTHS_MAX_DOF],
-      Rexp[RTHS_MAX_DOF], F[RTHS_MAX_DOF], d_act[RTHS_MAX_ACT], K_T[RTHS_MAX_DOF * RTHS_MAX_DOF];
+      Rexp[RTHS_MAX_DOF], F[RTHS_MAX_DOF], d_act[RTHS_MAX_ACT],
+      K_T[RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF];
 } rths_exec_slot;
 
 typedef struct rths_exec {
@@ -112,13 +114,12 @@ typedef struct rths_exec {
   uint32_t gains_kind, gains_act;
   double gains_value;
 
-  /* configuration staging (comm thread only) */
+  /* configuration staging (comm thread only); the configuration-time matrices (model
+   * description, rths_model_mats) are staging scratch outside the context (exec_stage.c) */
   rths_cfg stage;                  /* the decoded records (views into the staged blob) */
-  rths_model_desc desc;            /* model description built from them, validated by prepare */
   const char *stage_why;           /* constant text naming the rejected field, or NULL */
   const char *stage_key;           /* the TOML key it names, or NULL */
   int32_t stage_index;             /* actuator / list index of the record, -1 none */
-  double C_ip[RTHS_MAX_DOF * RTHS_MAX_DOF];
 
   /* RT state (tick only) */
   rths_run_state state;

@@ -27,8 +27,8 @@
  *   evaluates R(u_{1-af})); both are identical for linear R.  In RTHS the specimen is
  *   driven to u1 and its force is measured there, so only the force form is realisable.
  *
- * Memory: the context is large static storage (RTHS_INT_POOL_MATS * RTHS_MAX_DOF^2
- * doubles) -- declare it static.  prepare uses file-static scratch (not reentrant, call
+ * Memory: the context is large static storage (a pool of RTHS_INT_POOL_MATS padded
+ * RTHS_MAX_DOF^2 matrices, from which each kind takes what it needs) -- declare it static.  prepare uses file-static scratch (not reentrant, call
  * it from the configuration thread only, like the la.h configuration functions).
  * Per step: no heap, no system calls, a fixed number of matrix-vector products with
  * matrices packed at leading dimension n (see rths_int_step_bytes()).
@@ -58,15 +58,19 @@ extern "C" {
 #define RTHS_INT_LDPAD 8
 #define RTHS_INT_PAD(n) ((((n) + RTHS_INT_LDPAD - 1) / RTHS_INT_LDPAD) * RTHS_INT_LDPAD)
 #define RTHS_INT_LDMAX RTHS_INT_PAD(RTHS_MAX_DOF)
-/* padded n-column matrices in the context pool (NEWMARK_MOD needs 6) */
-#define RTHS_INT_POOL_MATS 6
+/* the context's matrix pool (RTHS_INT_POOL_MATS, limits.h): padded n-column matrices at
+ * RTHS_MAX_DOF; a prepared kind takes what it needs (rths_int_pool_used) */
+#define RTHS_INT_POOL_DOUBLES ((size_t)RTHS_INT_POOL_MATS * RTHS_INT_LDMAX * RTHS_MAX_DOF)
 /* FUSED kernel: row panels per pool matrix (column envelope of each panel) */
 #define RTHS_INT_ENV_MAX 64
 typedef struct {
   uint16_t lo[RTHS_INT_ENV_MAX], hi[RTHS_INT_ENV_MAX]; /* nonzero columns [lo, hi) */
 } rths_int_env;
 enum { RTHS_INT_M_S, RTHS_INT_M_G2, RTHS_INT_M_G1, RTHS_INT_M_PN, RTHS_INT_M_T, RTHS_INT_M_E,
-       RTHS_INT_M_COUNT };
+       RTHS_INT_M_E2, RTHS_INT_M_COUNT };
+/* where the start (and NEWMARK_MOD's correct) finds E = [M^-1 | -M^-1 C] */
+enum { RTHS_INT_E_NONE = 0, RTHS_INT_E_DIAG, RTHS_INT_E_G1, RTHS_INT_E_G2, RTHS_INT_E_MINV_C,
+       RTHS_INT_E_OWN };
 
 typedef enum {
   RTHS_INT_CR = 1,
@@ -136,8 +140,13 @@ typedef struct {
   rths_int_env env[RTHS_INT_M_COUNT]; /* FUSED: column envelope of each panel (zero
                                        * panel columns are skipped: exact) */
   double nm_cv, nm_ca, nm_cdu; /* NEWMARK_MOD velocity-increment coefficients */
-  /* matrix offsets into pool (doubles) */
-  size_t o_S, o_G2, o_G1, o_Pn, o_T, o_E;
+  int e1_src, e2_src; /* RTHS_INT_E_*: M^-1 and -M^-1 C of the start (and NEWMARK_MOD) */
+  /* matrix offsets into pool (doubles); (size_t)-1: not stored (not needed by the kind,
+   * C = 0, a diagonal G1, E found in another matrix) */
+  size_t o_S, o_G2, o_G1, o_Pn, o_T, o_E1, o_E2;
+  size_t o_tan;      /* NEWMARK_MOD, n <= RTHS_INT_TANGENT_MAX_DOF: the tangent update's
+                        copies of M, C and its scratch (integrator.c) */
+  size_t pool_used;  /* doubles of pool in use */
   size_t step_bytes; /* matrix bytes read per step */
   /* state */
   double u[RTHS_MAX_DOF], v[RTHS_MAX_DOF], a[RTHS_MAX_DOF];
@@ -147,18 +156,24 @@ typedef struct {
   double du[RTHS_INT_LDMAX]; /* NEWMARK_MOD increment */
   double g1d[RTHS_MAX_DOF]; /* diagonal of G1 when g1_diag */
   double mdiag[RTHS_MAX_DOF]; /* diagonal mass (KR/MKR with lumped M) */
+  double minv[RTHS_MAX_DOF];  /* diagonal of M^-1 (as packed) when it is diagonal */
   double z[RTHS_INT_LDMAX];   /* part of a_{i+1} known at predict time */
   double w[3 * RTHS_MAX_DOF]; /* stacked work vector */
   double y[2 * RTHS_INT_LDMAX]; /* stacked products */
-  /* NEWMARK_MOD tangent updates (n <= RTHS_INT_TANGENT_MAX_DOF): copies of M, C */
-  double tM[RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF];
-  double tC[RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF];
-  double tK[RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF];
-  double tI[RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF];
-  double tP[3 * RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF];
-  double tP0[3 * RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF]; /* prepare-time Pn */
-  _Alignas(64) double pool[RTHS_INT_POOL_MATS * RTHS_INT_LDMAX * RTHS_MAX_DOF];
+  /* the per-step matrices, packed; each kind reserves what it needs:
+   *   CR, KR, MKR (lumped M), NEWMARK_EXPLICIT (lumped M): up to 3 matrices
+   *   KR / MKR / NEWMARK_EXPLICIT with a general M: up to 6 / 4
+   *   NEWMARK_MOD: 3 (Pn) + 1 (T, with K_e0) + 1-2 (E) (+ the tangent region, n <= 32)
+   * fewer when C = 0 or G1 is diagonal.  A kind whose matrices do not fit at its n is
+   * refused at prepare (RTHS_E_CAPACITY): see RTHS_INT_POOL_MATS (limits.h). */
+  _Alignas(64) double pool[RTHS_INT_POOL_DOUBLES];
 } rths_integrator;
+
+/* Pool doubles the prepared configuration uses (0 before prepare). */
+size_t rths_int_pool_used(const rths_integrator *it);
+/* Bytes of the configuration-time scratch of rths_int_prepare (file static, one per
+ * process: not part of a context). */
+size_t rths_int_scratch_bytes(void);
 
 /* Defaults: rho_inf = 1, gamma = 0.5, beta = 0.25, K_e0 = NULL, kernel FUSED. */
 void rths_int_config_init(rths_int_config *cfg, rths_int_kind kind, double dt);
@@ -176,7 +191,8 @@ RTHS_MUST_CHECK rths_status rths_int_params_of(const rths_int_config *cfg,
  *   C_ip  damping for the integration parameters (N s/m): CR, KR, MKR (C + C_eq);
  *         NULL = 0; ignored by the Newmark kinds (they use C)
  * Codes: RTHS_E_NULL (it, cfg, M), RTHS_E_INT_KIND, RTHS_E_INT_DT, RTHS_E_INT_RHO,
- * RTHS_E_INT_PARAM, RTHS_E_SIZE (n = 0), RTHS_E_CAPACITY (n > RTHS_MAX_DOF),
+ * RTHS_E_INT_PARAM, RTHS_E_SIZE (n = 0), RTHS_E_CAPACITY (n > RTHS_MAX_DOF, or the kind's
+ * matrices at this n do not fit in the pool: RTHS_INT_POOL_MATS),
  * RTHS_E_NONFINITE, RTHS_E_INT_SINGULAR.  On failure *it is unchanged (an earlier
  * preparation stays usable).  Success discards any previous state (phase PREPARED). */
 RTHS_MUST_CHECK rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg,

@@ -80,6 +80,18 @@
 #define RTHS_MAX_HIST 8
 #endif
 
+/* @@ RTHS_INT_POOL_MATS: the integrator's per-step matrices, in padded n x n matrices at
+ * RTHS_MAX_DOF (one pool per integrator context: per configuration slot, 512 KiB each at
+ * 256 DOF).  Each kind takes what it needs at its n: CR, KR-alpha, MKR-alpha and explicit
+ * Newmark with a lumped (diagonal) mass need at most 3, so 3 holds every such model up to
+ * RTHS_MAX_DOF.  A general (consistent) mass needs up to 6 (KR / MKR) or 4 (explicit),
+ * the modified Newmark (NEWMARK_MOD) up to 6: those fit for n <= RTHS_MAX_DOF * sqrt(3 /
+ * need), e.g. 181-221 DOFs at 256; raise this for larger ones (rths_int_prepare refuses
+ * what does not fit with RTHS_E_CAPACITY). */
+#ifndef RTHS_INT_POOL_MATS
+#define RTHS_INT_POOL_MATS 3
+#endif
+
 /* @@ RTHS_MAX_ATS_WINDOW: samples in the ATS least-squares window (q = t_l f_s;
  * 1 s at 4096 Hz). */
 #ifndef RTHS_MAX_ATS_WINDOW

@@ -8,8 +8,8 @@
  *
  * Configuration time: fill an rths_model_desc (rths_model_desc_init sets defaults), then
  * rths_model_prepare() validates EVERYTHING and only then writes the model; a rejected
- * description leaves the model untouched (byte for byte).  prepare uses static scratch
- * and the Eigen routines of la.h: not reentrant, never from the tick.
+ * description leaves the model untouched (byte for byte).  prepare uses the Eigen
+ * routines of la.h (static scratch): not reentrant, never from the tick.
  *
  * Per step (allocation-free, no I/O, bounded time): rths_model_restoring, _commit,
  * _tangent, _exp_disp, _exp_force, _load.
@@ -92,17 +92,25 @@ typedef struct {
   rths_exp_dof act[RTHS_MAX_ACT];
 } rths_model_desc;
 
+/* The configuration-time matrices of a prepared model: what the integrator is built
+ * from (rths_int_prepare), never read by the per-step functions.  Kept out of
+ * rths_model (the run state) so that one instance -- configuration scratch -- serves
+ * any number of prepared models (exec stages both configuration slots through one).
+ * n x n column-major, leading dimension n; the mass is the description's d->M. */
+typedef struct {
+  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];      /* EOM damping (none / Rayleigh / given), N s/m */
+  double K_init[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* K_lin + element initial tangents, N/m */
+  double K_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];   /* K_init + sum k_est w w^T (modes, Rayleigh), N/m */
+  double C_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];   /* C + element initial damping + sum c_est w w^T, N s/m */
+} rths_model_mats;
+
+/* The run state of a prepared model: what the per-step functions read. */
 typedef struct {
   uint32_t n;
   int prepared;                             /* 1 after a successful prepare */
   int M_diag;                               /* 1 when M is diagonal */
   int K_lin_zero;                           /* 1 when K_lin is all zero (R skips K_lin u) */
-  double M[RTHS_MAX_DOF * RTHS_MAX_DOF];
-  double K_lin[RTHS_MAX_DOF * RTHS_MAX_DOF];
-  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];    /* EOM damping (none / Rayleigh / given) */
-  double K_init[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* K_lin + element initial tangents */
-  double K_IP[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* K_init + sum k_est w w^T (modes, Rayleigh) */
-  double C_IP[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* C + element initial damping + sum c_est w w^T */
+  double K_lin[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* linear stiffness, N/m (R = K_lin u + ...) */
   uint32_t damping;
   double zeta, a0, a1;                      /* Rayleigh: a0 1/s, a1 s (0 unless RAYLEIGH) */
   double omega[RTHS_MAX_DOF];               /* natural circular frequencies of (K_IP, M), rad/s,
@@ -126,10 +134,20 @@ typedef struct {
  * act[k].dof_i = -1, elem[k].dof_i = -1. */
 void rths_model_desc_init(rths_model_desc *d);
 
+/* rths_model_desc_init for a model of n DOFs (1..RTHS_MAX_DOF): zeroes only what such a
+ * model reads -- the header, the first n x n entries of M, K_lin, C and the first n of
+ * iota -- and sets the same defaults (O(n^2), not O(capacity): configuration staging).
+ * Loads, elements and samples must then be written in full for every entry counted in
+ * n_loads, n_elem, n_samples.  n = 0 or > RTHS_MAX_DOF: as rths_model_desc_init. */
+void rths_model_desc_init_n(rths_model_desc *d, uint32_t n);
+
 /* M = diag(m[0..n)) (kg), off-diagonals zero. */
 void rths_model_desc_set_diag_mass(rths_model_desc *d, uint32_t n, const double *m);
 
-/* Validates d completely, then prepares m.  Codes (checked in this order):
+/* Validates d completely, then prepares m (the run state) and mx (the configuration-time
+ * matrices C, K_init, K_IP, C_IP; scratch: its content is undefined after a rejection).
+ * Only the first n x n entries (leading dimension n) of each array are written, and of
+ * m only what a model of d's size uses.  Codes (checked in this order):
  *  RTHS_E_NULL; RTHS_E_SIZE (n = 0); RTHS_E_CAPACITY (n, n_elem, n_act, n_loads,
  *  n_samples over limits.h); RTHS_E_NONFINITE (NaN/Inf in M, K_lin, C (GIVEN), iota,
  *  used samples, load fields, actuator fields, zeta, ag fields);
@@ -142,7 +160,8 @@ void rths_model_desc_set_diag_mass(rths_model_desc *d, uint32_t n, const double 
  *  table or record outside the pool, count < 2; ag_count > 0 with ag_dt <= 0);
  *  RTHS_E_LA_NO_CONVERGENCE (eigen solver).
  * On success: element states virgin, m->prepared = 1. */
-RTHS_MUST_CHECK rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d);
+RTHS_MUST_CHECK rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d,
+                                              rths_model_mats *mx);
 
 /* Restoring force of the numerical part at the trial state: R = K_lin u + element
  * forces (R[n] overwritten).  u (m), v (m/s), dt (s, >= 0: time since the committed

@@ -24,6 +24,11 @@ const char *rths_run_state_name(rths_run_state s) {
 rths_status rths_exec_init(rths_exec *x) {
   if (!x) return RTHS_E_NULL;
   memset(x, 0, sizeof *x);
+  return rths_exec_init_zeroed(x);
+}
+
+rths_status rths_exec_init_zeroed(rths_exec *x) {
+  if (!x) return RTHS_E_NULL;
   atomic_init(&x->active, 0);
   atomic_init(&x->standby_ready, 0);
   atomic_init(&x->cmd, 0);

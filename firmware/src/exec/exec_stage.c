@@ -4,13 +4,30 @@
  * firmware/schema/records.toml) checks every record, field, bound and cross-field
  * condition the schema declares and names the field; this file turns the decoded
  * records into module configurations and lets each module's validating prepare /
- * configure have the last word.  Its scratch (the decoded records, the model
- * description) lives in the context: staging is reentrant per context. */
+ * configure have the last word.
+ *
+ * Memory: the decoded records live in the context; the configuration-time matrices (the
+ * model description and the matrices the integrator is built from, rths_model_mats) are
+ * needed only while a slot is prepared, so they live here once per process, shared by
+ * both slots of every context -- they are not part of the run state (sizeof(rths_exec),
+ * make sizes).  Staging is serialised by a spin flag (the model's and the integrator's
+ * preparation use static scratch too): contexts in several threads of one process (SIL
+ * runs on a threaded Dask worker) may stage at the same time. */
 #include <math.h>
+#include <stdatomic.h>
 #include <string.h>
 
 #include "exec_internal.h"
 #include "rths/config_blob.h"
+
+static struct {
+  rths_model_desc desc; /* the numerical substructure from the decoded records */
+  rths_model_mats mats; /* its configuration-time matrices (C_IP: + the hybrid-damper parts;
+                           NEWMARK_MOD: K_IP becomes the experimental tangent K_e0) */
+} s_stage;
+static atomic_flag s_stage_busy = ATOMIC_FLAG_INIT;
+
+size_t rths_exec_stage_scratch_bytes(void) { return sizeof s_stage; }
 
 /* A rejection: the constant message, the TOML key it names and the record index. */
 static rths_status reject(rths_exec *x, const char *why, const char *key, int32_t index,
@@ -64,7 +81,7 @@ rths_status rths_exec_model_desc(const rths_cfg *c, rths_model_desc *d, const ch
     if (why) *why = "no MODEL / MASS record";
     return RTHS_E_EXEC_CONFIG;
   }
-  rths_model_desc_init(d);
+  rths_model_desc_init_n(d, c->model.n);
   d->n = c->model.n;
   d->damping = (uint32_t)c->model.damping;
   d->zeta = c->model.zeta;
@@ -277,29 +294,35 @@ static rths_status prepare_integrator(rths_exec *x, rths_exec_slot *s, const rth
   s->int_cfg.rho_inf = c->integrator.rho_inf;
   s->int_cfg.gamma = c->integrator.gamma;
   s->int_cfg.beta = c->integrator.beta;
-  /* C_IP + numerical hybrid-damper parts (seed 003 eqs. 21-24) */
+  rths_model_mats *mx = &s_stage.mats;
+  /* C_IP + numerical hybrid-damper parts (seed 003 eqs. 21-24), in place */
   const uint32_t n = s->model.n;
-  memcpy(x->C_ip, s->model.C_IP, sizeof(double) * n * n);
+  double *C_ip = mx->C_IP;
   for (uint32_t k = 0; k < s->n_act; ++k) {
     const rths_exec_act *a = &s->act[k];
     if (!a->has_iff || a->c_n == 0.0) continue;
     const int32_t i = s->model.act[k].dof_i, j = s->model.act[k].dof_j;
-    x->C_ip[j + j * n] += a->c_n;
+    C_ip[j + j * n] += a->c_n;
     if (i >= 0) {
-      x->C_ip[i + i * n] += a->c_n;
-      x->C_ip[i + j * n] -= a->c_n;
-      x->C_ip[j + i * n] -= a->c_n;
+      C_ip[i + i * n] += a->c_n;
+      C_ip[i + j * n] -= a->c_n;
+      C_ip[j + i * n] -= a->c_n;
     }
   }
-  const double *Kip = s->model.K_IP;
+  const double *Kip = mx->K_IP;
   if (s->int_cfg.kind == RTHS_INT_NEWMARK_MOD) {
-    /* seed 001 eqs. 5-13: numerical initial tangent + the experimental one for step 1 */
-    for (uint32_t q = 0; q < n * n; ++q) s->K_T[q] = s->model.K_IP[q] - s->model.K_init[q];
-    s->int_cfg.K_e0 = s->K_T;
-    Kip = s->model.K_init;
+    /* seed 001 eqs. 5-13: numerical initial tangent + the experimental one for step 1
+     * (K_e0 = K_IP - K_init, in place: K_IP itself is not used by this kind) */
+    for (uint32_t q = 0; q < n * n; ++q) mx->K_IP[q] = mx->K_IP[q] - mx->K_init[q];
+    s->int_cfg.K_e0 = mx->K_IP;
+    Kip = mx->K_init;
   }
-  rths_status st = rths_int_prepare(&s->integ, &s->int_cfg, n, s->model.M, s->model.C, Kip, x->C_ip);
+  rths_status st = rths_int_prepare(&s->integ, &s->int_cfg, n, s_stage.desc.M, mx->C, Kip, C_ip);
   s->int_cfg.K_e0 = NULL;
+  if (st == RTHS_E_CAPACITY)
+    return reject(x, "integrator: this kind needs more per-step matrices at this many DOFs than a "
+                     "configuration slot holds (RTHS_INT_POOL_MATS; docs/architecture.md \"Memory\")",
+                  "integrator.kind", -1, st);
   if (st != RTHS_OK) return reject(x, "integrator rejected the model or its parameters", "integrator", -1, st);
   return RTHS_OK;
 }
@@ -343,8 +366,18 @@ static rths_status configure_safety(rths_exec *x, rths_exec_slot *s, const rths_
 
 /* ---- staging ------------------------------------------------------------------------ */
 
+static rths_status stage_locked(rths_exec *x, const uint8_t *blob, uint32_t len);
+
 rths_status rths_exec_stage_blob(rths_exec *x, const uint8_t *blob, uint32_t len) {
   if (!x || !blob) return RTHS_E_NULL;
+  while (atomic_flag_test_and_set_explicit(&s_stage_busy, memory_order_acquire)) {
+  }
+  const rths_status st = stage_locked(x, blob, len);
+  atomic_flag_clear_explicit(&s_stage_busy, memory_order_release);
+  return st;
+}
+
+static rths_status stage_locked(rths_exec *x, const uint8_t *blob, uint32_t len) {
   x->stage_why = NULL;
   x->stage_key = NULL;
   x->stage_index = -1;
@@ -386,10 +419,10 @@ rths_status rths_exec_stage_blob(rths_exec *x, const uint8_t *blob, uint32_t len
   s->has_model = c->have_model;
   if (s->has_model) {
     const char *w = NULL;
-    st = rths_exec_model_desc(c, &x->desc, &w);
+    st = rths_exec_model_desc(c, &s_stage.desc, &w);
     if (st != RTHS_OK)
       return reject(x, w ? w : "model records", w && w[0] == 'g' ? "ground_motion.file" : "load[].values", -1, st);
-    st = rths_model_prepare(&s->model, &x->desc);
+    st = rths_model_prepare(&s->model, &s_stage.desc, &s_stage.mats);
     if (st != RTHS_OK) return reject(x, "model rejected by rths_model_prepare", model_key(st), -1, st);
   } else {
     s->model.prepared = 0;

@@ -20,7 +20,8 @@
  *                 (first step: du = T du, T = Kfirst^-1 Kbar, Kfirst = Kbar + K_e0)
  *                 correct: a1 = [M^-1 | -M^-1 C] [F1 - R1; v1] (equilibrium, no drift)
  *                                                                            (5 n^2)
- * E = [M^-1 | -M^-1 C] is stored for every kind (start: a0 from equilibrium).
+ * E = [M^-1 | -M^-1 C] gives the start's a0 (from equilibrium) for every kind; it is
+ * stored only where no per-step matrix holds it (memory by need: see prepare's layout).
  */
 #include <math.h>
 #include <string.h>
@@ -207,12 +208,21 @@ static void env_full(uint32_t rows, uint32_t cols, rths_int_env *e) {
   }
 }
 
-static inline void it_gemv(const rths_integrator *it, uint32_t rows, uint32_t cols,
-                           const double *A, const double *x, double *y, int acc) {
+/* y = A x (+ y when acc) with the pool matrix at `off` (rows x cols), envelope e */
+static inline void it_prod(const rths_integrator *it, uint32_t rows, uint32_t cols, size_t off,
+                           int e, const double *x, double *y, int acc) {
   if (it->pm)
-    k_gemv_pm(rows, cols, cols, A, &it->env[RTHS_INT_M_E], x, y, acc);
+    k_gemv_pm(rows, cols, cols, it->pool + off, &it->env[e], x, y, acc);
   else
-    k_gemv(rows, cols, A, x, y, acc);
+    k_gemv(rows, cols, it->pool + off, x, y, acc);
+}
+
+/* NEWMARK_MOD tangent region of the pool (n <= RTHS_INT_TANGENT_MAX_DOF): tM, tC, tK, tI
+ * (n x n each), tP, tP0 (packed Pn, 3 ld n each) */
+static inline double *tan_base(rths_integrator *it) { return it->pool + it->o_tan; }
+static inline double *tan_P0(rths_integrator *it) {
+  const size_t nn = (size_t)it->n * it->n;
+  return tan_base(it) + 4 * nn + 3 * (size_t)it->ld * it->n;
 }
 
 static int vec_finite(uint32_t n, const double *x) { return rths_la_all_finite(n, x); }
@@ -221,7 +231,9 @@ static int vec_finite(uint32_t n, const double *x) { return rths_la_all_finite(n
 
 enum { NS = 10 };
 static double s_w[NS][NN];
-static double s_pool[RTHS_INT_POOL_MATS * (size_t)RTHS_INT_LDMAX * RTHS_MAX_DOF];
+static double s_pool[RTHS_INT_POOL_DOUBLES]; /* the pool being built (copied on success) */
+
+size_t rths_int_scratch_bytes(void) { return sizeof s_w + sizeof s_pool; }
 
 static void mat_copy_or_zero(uint32_t n, const double *A, double *B) {
   if (A)
@@ -312,27 +324,25 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
   const size_t nq = (size_t)np * n; /* one packed n-column matrix, ld = np */
   double *W0 = s_w[0], *W1 = s_w[1], *W2 = s_w[2], *W3 = s_w[3], *W4 = s_w[4],
          *W5 = s_w[5], *W6 = s_w[6], *W7 = s_w[7], *W8 = s_w[8], *W9 = s_w[9];
-  double *P = s_pool;
-  memset(s_pool, 0, sizeof s_pool); /* pad rows stay zero */
   const int c_zero = mat_is_zero(n, C);
   double c_u2 = 0.0, wf1 = 1.0, wf0 = 0.0;
-  size_t o_S = 0, o_G2 = 0, o_G1 = 0, o_Pn = 0, o_T = 0, o_E = 0, bytes = 0;
-  int g1_diag = 0, has_T = 0, mode = MODE_OTHER;
-  static double mdiag[RTHS_MAX_DOF];
+  int has_T = 0, mode = MODE_OTHER;
+  static double mdiag[RTHS_MAX_DOF], minv[RTHS_MAX_DOF];
 
-  /* E = [M^-1 | -M^-1 C] (every kind): W9 = M^-1, W8 = M^-1 C */
+  /* E = [M^-1 | -M^-1 C] (every kind: the start's a0; NEWMARK_MOD: every correct):
+   * W9 = M^-1, W8 = M^-1 C */
   s = inv(n, M, W9);
   if (s != RTHS_OK) return s;
   mat_copy_or_zero(n, C, W7);
   rths_la_gemm(n, W9, W7, W8);
 
+  /* ---- the kind's matrices (W0..W9; packed below, once the layout is known) -------- */
   if (kind == RTHS_INT_CR || kind == RTHS_INT_KR_ALPHA || kind == RTHS_INT_MKR_ALPHA) {
     const double g = p.gamma, b = p.beta, af = p.alpha_f, am = p.alpha_m;
     mat_comb(n, 1.0, M, g * dt, C_ip, b * dt * dt, K_ip, W0); /* D */
     s = inv(n, W0, W1);                                       /* D^-1 */
     if (s != RTHS_OK) return s;
     rths_la_gemm(n, W1, M, W2); /* alpha1 */
-    o_S = 0;
     if (kind == RTHS_INT_CR) {
       /* a1 = M^-1 (F1 - R1) - M^-1 C v1, v1 known at predict */
       mode = MODE_CR;
@@ -341,9 +351,6 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
       c_u2 = 1.0;
       wf1 = 1.0;
       wf0 = 0.0;
-      pack_block(pm, n, np, n, 0, 0, 1.0, W2, P + o_S);
-      o_G2 = o_S + nq;
-      bytes = nq;
     } else {
       c_u2 = 0.5 + g;
       wf1 = 1.0 - af;
@@ -361,9 +368,6 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
         mode = MODE_KR_DIAGM;
         mat_copy_or_zero(n, C, W7); /* "G2" slot holds C */
         for (uint32_t i = 0; i < n; ++i) mdiag[i] = M[i + (size_t)i * n];
-        pack_block(pm, n, np, n, 0, 0, 1.0, W2, P + o_S);
-        o_G2 = o_S + nq;
-        bytes = nq;
       } else {
         mode = MODE_KR_FULL;
         mat_copy_or_zero(n, C, W0);
@@ -371,32 +375,14 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
         rths_la_gemm(n, W0, W2, W3); /* C alpha1 */
         mat_comb(n, (1.0 - af) * dt, W3, 1.0, W5, 0.0, NULL, W0);
         rths_la_gemm(n, W6, W0, W4); /* Q = G1 ((1 - af) dt C alpha1 + M alpha3) */
-        /* S = [alpha1; Q] (2n x n) */
-        pack_block(pm, n, 2 * np, n, 0, 0, 1.0, W2, P + o_S);
-        pack_block(pm, n, 2 * np, n, np, 0, 1.0, W4, P + o_S);
-        o_G2 = o_S + 2 * nq;
-        bytes = 2 * nq;
       }
     }
-    pack_block(pm, n, np, n, 0, 0, 1.0, W7, P + o_G2);
-    o_G1 = o_G2 + nq;
-    pack_block(pm, n, np, n, 0, 0, 1.0, W6, P + o_G1);
-    g1_diag = mat_is_diag(n, W6);
-    o_E = o_G1 + nq;
-    bytes += (c_zero ? 0 : nq) + (g1_diag ? n : nq);
   } else if (kind == RTHS_INT_NEWMARK_EXPLICIT) {
     mat_comb(n, 1.0, M, p.gamma * dt, C, 0.0, NULL, W0);
     s = inv(n, W0, W6); /* G1 */
     if (s != RTHS_OK) return s;
     mat_copy_or_zero(n, C, W0);
     rths_la_gemm(n, W6, W0, W7); /* G2 */
-    o_G2 = 0;
-    pack_block(pm, n, np, n, 0, 0, 1.0, W7, P + o_G2);
-    o_G1 = o_G2 + nq;
-    pack_block(pm, n, np, n, 0, 0, 1.0, W6, P + o_G1);
-    g1_diag = mat_is_diag(n, W6);
-    o_E = o_G1 + nq;
-    bytes = (c_zero ? 0 : nq) + (g1_diag ? n : nq);
   } else { /* NEWMARK_MOD, seed 001 eqs. 6-11 */
     const double g = p.gamma, b = p.beta;
     mat_comb(n, 1.0, K_ip, g / (b * dt), C, 1.0 / (b * dt * dt), M, W0); /* Kbar (eq. 7) */
@@ -413,17 +399,110 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
       rths_la_gemm(n, W3, W0, W6); /* T = Kfirst^-1 Kbar */
       has_T = 1;
     }
-    o_Pn = 0;
+  }
+
+  /* ---- the pool layout: what this kind, size and structure need -------------------
+   * G1 = W6 (not stored when diagonal: g1d), G2 = W7 (not stored when C = 0).  The
+   * start's E1 = M^-1 is a vector when diagonal (as packed: flushed like pack_block),
+   * else CR's G1 or a block of its own; E2 = -M^-1 C (C != 0) is CR's G2 (subtracted),
+   * KR's diagonal-mass form minv (x) G2, else a block of its own. */
+  const int kr = kind == RTHS_INT_CR || kind == RTHS_INT_KR_ALPHA || kind == RTHS_INT_MKR_ALPHA;
+  const int g1_diag = (kind != RTHS_INT_NEWMARK_MOD) && mat_is_diag(n, W6);
+  int e1_diag = 1;
+  {
+    double amax = 0.0;
+    for (size_t k = 0; k < nn; ++k) amax = fmax(amax, fabs(W9[k]));
+    const double tiny = RTHS_INT_FLUSH_REL * amax;
+    for (uint32_t j = 0; j < n && e1_diag; ++j)
+      for (uint32_t i = 0; i < n; ++i)
+        if (i != j && !(fabs(W9[i + (size_t)j * n]) < tiny)) {
+          e1_diag = 0;
+          break;
+        }
+    for (uint32_t i = 0; i < n; ++i) {
+      const double x = W9[i + (size_t)i * n];
+      minv[i] = (fabs(x) < tiny) ? 0.0 : x;
+    }
+  }
+  const size_t NONE = (size_t)-1;
+  size_t o_S = NONE, o_G2 = NONE, o_G1 = NONE, o_Pn = NONE, o_T = NONE, o_E1 = NONE,
+         o_E2 = NONE, o_tan = NONE, need = 0, bytes = 0;
+  int e1_src = RTHS_INT_E_DIAG, e2_src = RTHS_INT_E_NONE;
+  if (kr) {
+    o_S = need;
+    need += (mode == MODE_KR_FULL ? 2 : 1) * nq;
+  }
+  if (kind == RTHS_INT_NEWMARK_MOD) {
+    o_Pn = need;
+    need += 3 * nq;
+    if (has_T) {
+      o_T = need;
+      need += nq;
+    }
+  } else {
+    if (!c_zero) {
+      o_G2 = need;
+      need += nq;
+    }
+    if (!g1_diag) {
+      o_G1 = need;
+      need += nq;
+    }
+  }
+  if (!e1_diag) {
+    if (mode == MODE_CR && o_G1 != NONE) {
+      e1_src = RTHS_INT_E_G1;
+    } else {
+      e1_src = RTHS_INT_E_OWN;
+      o_E1 = need;
+      need += nq;
+    }
+  }
+  if (!c_zero) {
+    if (mode == MODE_CR) {
+      e2_src = RTHS_INT_E_G2;
+    } else if (mode == MODE_KR_DIAGM && e1_diag) {
+      e2_src = RTHS_INT_E_MINV_C;
+    } else {
+      e2_src = RTHS_INT_E_OWN;
+      o_E2 = need;
+      need += nq;
+    }
+  }
+  const int tangent = kind == RTHS_INT_NEWMARK_MOD && n <= RTHS_INT_TANGENT_MAX_DOF;
+  if (tangent) { /* copies of M, C; set_tangent's Kbar, its inverse, new Pn; the prepare-time Pn */
+    o_tan = need;
+    need += 4 * nn + 6 * nq;
+  }
+  if (need > RTHS_INT_POOL_DOUBLES) return RTHS_E_CAPACITY;
+
+  /* ---- pack (pad rows stay zero) ---------------------------------------------------- */
+  double *P = s_pool;
+  memset(P, 0, sizeof(double) * need);
+  if (kr) {
+    if (mode == MODE_KR_FULL) { /* S = [alpha1; Q] (2n x n) */
+      pack_block(pm, n, 2 * np, n, 0, 0, 1.0, W2, P + o_S);
+      pack_block(pm, n, 2 * np, n, np, 0, 1.0, W4, P + o_S);
+    } else {
+      pack_block(pm, n, np, n, 0, 0, 1.0, W2, P + o_S);
+    }
+  }
+  if (o_G2 != NONE) pack_block(pm, n, np, n, 0, 0, 1.0, W7, P + o_G2);
+  if (o_G1 != NONE) pack_block(pm, n, np, n, 0, 0, 1.0, W6, P + o_G1);
+  if (o_Pn != NONE) {
     pack_block(pm, n, np, 3 * n, 0, 0, 1.0, W1, P + o_Pn);
     pack_block(pm, n, np, 3 * n, 0, n, 1.0, W4, P + o_Pn);
     pack_block(pm, n, np, 3 * n, 0, 2 * n, 1.0, W5, P + o_Pn);
-    o_T = o_Pn + 3 * nq;
-    if (has_T) pack_block(pm, n, np, n, 0, 0, 1.0, W6, P + o_T);
-    o_E = o_T + nq;
-    bytes = 3 * nq + (c_zero ? nq : 2 * nq);
   }
-  pack_block(pm, n, np, 2 * n, 0, 0, 1.0, W9, P + o_E);
-  pack_block(pm, n, np, 2 * n, 0, n, -1.0, W8, P + o_E);
+  if (o_T != NONE) pack_block(pm, n, np, n, 0, 0, 1.0, W6, P + o_T);
+  if (o_E1 != NONE) pack_block(pm, n, np, n, 0, 0, 1.0, W9, P + o_E1);
+  if (o_E2 != NONE) pack_block(pm, n, np, n, 0, 0, -1.0, W8, P + o_E2);
+  /* matrix doubles a step reads (BASELINE: whole packed matrices) */
+  if (kind == RTHS_INT_NEWMARK_MOD) {
+    bytes = 3 * nq + (e1_diag ? n : nq) + (c_zero ? 0 : nq);
+  } else {
+    bytes = (kr ? (mode == MODE_KR_FULL ? 2 : 1) * nq : 0) + (c_zero ? 0 : nq) + (g1_diag ? n : nq);
+  }
 
   /* ---- accepted: commit into *it -------------------------------------------------- */
   memset(it, 0, offsetof(rths_integrator, pool));
@@ -439,35 +518,40 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
   it->mode = mode;
   it->pm = pm;
   memcpy(it->mdiag, mdiag, sizeof(double) * n);
+  memcpy(it->minv, minv, sizeof(double) * n);
   it->c_zero = c_zero;
+  it->e1_src = e1_src;
+  it->e2_src = e2_src;
   it->o_S = o_S;
   it->o_G2 = o_G2;
   it->o_G1 = o_G1;
   it->o_Pn = o_Pn;
-  it->o_T = has_T ? o_T : (size_t)-1;
-  it->o_E = o_E;
+  it->o_T = o_T;
+  it->o_E1 = o_E1;
+  it->o_E2 = o_E2;
+  it->o_tan = o_tan;
+  it->pool_used = need;
   it->step_bytes = bytes * sizeof(double);
   it->nm_cdu = p.gamma / (p.beta * dt);
   it->nm_cv = (p.beta > 0.0) ? -p.gamma / p.beta : 0.0;
   it->nm_ca = (p.beta > 0.0) ? dt * (1.0 - p.gamma / (2.0 * p.beta)) : 0.0;
   if (kind != RTHS_INT_NEWMARK_MOD) it->nm_cdu = 0.0;
-  memcpy(it->pool, P, sizeof(double) * (o_E + 2 * nq));
+  memcpy(it->pool, P, sizeof(double) * need);
   if (pm) { /* column envelopes of the panels (Pn: full, set_tangent rewrites it) */
-    const int kr = kind == RTHS_INT_CR || kind == RTHS_INT_KR_ALPHA || kind == RTHS_INT_MKR_ALPHA;
-    if (kr) env_scan(mode == MODE_KR_FULL ? 2 * np : np, n, P + o_S, &it->env[RTHS_INT_M_S]);
-    if (kind != RTHS_INT_NEWMARK_MOD) {
-      env_scan(np, n, P + o_G2, &it->env[RTHS_INT_M_G2]);
-      env_scan(np, n, P + o_G1, &it->env[RTHS_INT_M_G1]);
-    } else {
-      env_full(np, 3 * n, &it->env[RTHS_INT_M_PN]);
-      if (has_T) env_scan(np, n, P + o_T, &it->env[RTHS_INT_M_T]);
-    }
-    env_scan(np, 2 * n, P + o_E, &it->env[RTHS_INT_M_E]);
+    rths_int_env *ev = it->env;
+    if (kr) env_scan(mode == MODE_KR_FULL ? 2 * np : np, n, P + o_S, &ev[RTHS_INT_M_S]);
+    if (o_G2 != NONE) env_scan(np, n, P + o_G2, &ev[RTHS_INT_M_G2]);
+    if (o_G1 != NONE) env_scan(np, n, P + o_G1, &ev[RTHS_INT_M_G1]);
+    if (o_Pn != NONE) env_full(np, 3 * n, &ev[RTHS_INT_M_PN]);
+    if (o_T != NONE) env_scan(np, n, P + o_T, &ev[RTHS_INT_M_T]);
+    if (o_E1 != NONE) env_scan(np, n, P + o_E1, &ev[RTHS_INT_M_E]);
+    if (o_E2 != NONE) env_scan(np, n, P + o_E2, &ev[RTHS_INT_M_E2]);
     /* matrix bytes a step reads: the envelopes */
-    const rths_int_env *ev = it->env;
     size_t d = 0;
     if (kind == RTHS_INT_NEWMARK_MOD) {
-      d = env_doubles(np, 3 * n, ev + RTHS_INT_M_PN) + env_doubles(np, c_zero ? n : 2 * n, ev + RTHS_INT_M_E);
+      d = env_doubles(np, 3 * n, ev + RTHS_INT_M_PN) +
+          (e1_diag ? n : env_doubles(np, n, ev + RTHS_INT_M_E)) +
+          (c_zero ? 0 : env_doubles(np, n, ev + RTHS_INT_M_E2));
     } else {
       if (kr) d += env_doubles(mode == MODE_KR_FULL ? 2 * np : np, n, ev + RTHS_INT_M_S);
       if (!c_zero) d += env_doubles(np, n, ev + RTHS_INT_M_G2);
@@ -477,10 +561,11 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
   }
   if (g1_diag)
     for (uint32_t i = 0; i < n; ++i) it->g1d[i] = W6[i + (size_t)i * n];
-  if (kind == RTHS_INT_NEWMARK_MOD && n <= RTHS_INT_TANGENT_MAX_DOF) {
-    memcpy(it->tM, M, sizeof(double) * nn);
-    mat_copy_or_zero(n, C, it->tC);
-    memcpy(it->tP0, it->pool + o_Pn, sizeof(double) * 3 * nq);
+  if (tangent) {
+    double *t = it->pool + o_tan;
+    memcpy(t, M, sizeof(double) * nn);            /* tM */
+    mat_copy_or_zero(n, C, t + nn);               /* tC */
+    memcpy(t + 4 * nn + 3 * nq, it->pool + o_Pn, sizeof(double) * 3 * nq); /* tP0 */
   }
   it->phase = RTHS_INT_PH_PREPARED;
   it->magic = RTHS_INT_MAGIC;
@@ -490,6 +575,55 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
 static int prepared(const rths_integrator *it) { return it && it->magic == RTHS_INT_MAGIC; }
 
 /* ---- start ------------------------------------------------------------------------- */
+
+/* y -= A x over the first `cols` columns of a packed np x cols pool matrix (either
+ * layout), each y[i] accumulated in column order: the sums of the kernel's product with
+ * the negated matrix (configuration-time speed: the start only) */
+static void sub_gemv(const rths_integrator *it, size_t off, uint32_t cols, const double *x,
+                     double *y) {
+  const uint32_t n = it->n, np = it->ld;
+  const double *A = it->pool + off;
+  for (uint32_t j = 0; j < cols; ++j) {
+    const double xj = x[j];
+    for (uint32_t i = 0; i < n; ++i) y[i] -= A[pk_off(it->pm, np, cols, i, j)] * xj;
+  }
+}
+
+/* y = E1 x + E2 v (v may be NULL: zero), E = [M^-1 | -M^-1 C] as prepare laid it out;
+ * the arithmetic of one product with the packed [E1 | E2] (exact, up to the sign of a
+ * zero sum).  y: ld entries (scratch beyond n). */
+static void e_apply(const rths_integrator *it, const double *x, const double *v, double *y) {
+  const uint32_t n = it->n, np = it->ld;
+  switch (it->e1_src) {
+    case RTHS_INT_E_DIAG:
+      for (uint32_t i = 0; i < n; ++i) y[i] = it->minv[i] * x[i] + 0.0; /* +0: as the kernel's sum */
+      break;
+    case RTHS_INT_E_G1:
+      it_prod(it, np, n, it->o_G1, RTHS_INT_M_G1, x, y, 0);
+      break;
+    default:
+      it_prod(it, np, n, it->o_E1, RTHS_INT_M_E, x, y, 0);
+      break;
+  }
+  if (!v || it->c_zero) return;
+  switch (it->e2_src) {
+    case RTHS_INT_E_G2: /* CR: G2 = M^-1 C */
+      sub_gemv(it, it->o_G2, n, v, y);
+      break;
+    case RTHS_INT_E_MINV_C: { /* diagonal M, G2 = C: (M^-1 C)_ij = minv_i C_ij (as the gemm) */
+      const double *A = it->pool + it->o_G2;
+      for (uint32_t j = 0; j < n; ++j) {
+        const double vj = v[j];
+        for (uint32_t i = 0; i < n; ++i)
+          y[i] -= (it->minv[i] * A[pk_off(it->pm, np, n, i, j)]) * vj;
+      }
+      break;
+    }
+    default:
+      it_prod(it, np, n, it->o_E2, RTHS_INT_M_E2, v, y, 1);
+      break;
+  }
+}
 
 rths_status rths_int_start_exp(rths_integrator *it, const double *u0, const double *v0,
                                const double *R0, const double *F0, const double *Rexp0) {
@@ -501,11 +635,8 @@ rths_status rths_int_start_exp(rths_integrator *it, const double *u0, const doub
       (Rexp0 && !vec_finite(n, Rexp0)))
     return RTHS_E_NONFINITE;
   double *w = it->w, *a0 = it->a1; /* a1 as scratch: not live in these phases */
-  for (uint32_t i = 0; i < n; ++i) {
-    w[i] = (F0 ? F0[i] : 0.0) - (R0 ? R0[i] : 0.0);
-    w[n + i] = v0 ? v0[i] : 0.0;
-  }
-  it_gemv(it, it->ld, 2 * n, it->pool + it->o_E, w, a0, 0); /* a0 = M^-1 (F0 - R0 - C v0) */
+  for (uint32_t i = 0; i < n; ++i) w[i] = (F0 ? F0[i] : 0.0) - (R0 ? R0[i] : 0.0);
+  e_apply(it, w, v0, a0); /* a0 = M^-1 (F0 - R0 - C v0) */
   if (!vec_finite(n, a0)) return RTHS_E_INT_DIVERGED;
   for (uint32_t i = 0; i < n; ++i) {
     it->u[i] = u0 ? u0[i] : 0.0;
@@ -517,7 +648,7 @@ rths_status rths_int_start_exp(rths_integrator *it, const double *u0, const doub
     it->dfe[i] = 0.0;
   }
   if (it->tangent_set) /* back to the prepare-time tangent (n <= TANGENT_MAX_DOF) */
-    memcpy(it->pool + it->o_Pn, it->tP0, sizeof(double) * 3 * it->ld * n);
+    memcpy(it->pool + it->o_Pn, tan_P0(it), sizeof(double) * 3 * it->ld * n);
   it->step = 0;
   it->tangent_set = 0;
   it->phase = RTHS_INT_PH_READY;
@@ -639,7 +770,7 @@ static rths_status correct_base(rths_integrator *it, const double *R_next,
         w[i] = F_next[i] - R_next[i];
         w[n + i] = v1[i];
       }
-      k_gemv(np, it->c_zero ? n : 2 * n, it->pool + it->o_E, w, a1, 0);
+      e_apply(it, w, w + n, a1); /* a1 = E1 (F1 - R1) + E2 v1 */
       break;
     }
     default: {
@@ -905,7 +1036,15 @@ static rths_status correct_fused(rths_integrator *it, const double *R_next,
     VLOOP(n, BODY);
 #undef BODY
     if (NF_BAD(bad)) return RTHS_E_NONFINITE;
-    k_gemv_pm(np, it->c_zero ? n : 2 * n, 2 * n, it->pool + it->o_E, it->env + RTHS_INT_M_E, w, a1, 0);
+    if (it->e1_src == RTHS_INT_E_DIAG) { /* a1 = E1 (F1 - R1) + E2 v1 */
+      const double *mi = it->minv;
+#define BODY(T, L, S_, NF, B) { S_(a1, L(mi) * L(w) + 0.0); }
+      VLOOP(n, BODY);
+#undef BODY
+    } else {
+      k_gemv_pm(np, n, n, it->pool + it->o_E1, it->env + RTHS_INT_M_E, w, a1, 0);
+    }
+    if (!it->c_zero) k_gemv_pm(np, n, n, it->pool + it->o_E2, it->env + RTHS_INT_M_E2, wv, a1, 1);
   } else {
     const double wf1 = it->wf1, wf0 = it->wf0;
     const int diagm = it->mode == MODE_KR_DIAGM;
@@ -1051,9 +1190,11 @@ rths_status rths_int_set_tangent(rths_integrator *it, const double *K_T) {
   const double cc = g / (b * dt), cm = 1.0 / (b * dt * dt);
   const double cvm = 1.0 / (b * dt), cvc = g / b, cam = 1.0 / (2.0 * b),
                cac = dt * (g / (2.0 * b) - 1.0);
-  double *Kb = it->tK, *Ki = it->tI, *Pn = it->tP;
+  const size_t nn = (size_t)n * n;
+  double *t = tan_base(it);
+  double *Kb = t + 2 * nn, *Ki = t + 3 * nn, *Pn = t + 4 * nn;
   memset(Pn, 0, sizeof(double) * 3 * np * n);
-  const double *M = it->tM, *C = it->tC;
+  const double *M = t, *C = t + nn;
   for (size_t k = 0; k < (size_t)n * n; ++k) Kb[k] = K_T[k] + cc * C[k] + cm * M[k];
   const rths_status s = gj_inverse(n, Kb, Ki);
   if (s != RTHS_OK) return s;
@@ -1109,3 +1250,4 @@ uint32_t rths_int_n(const rths_integrator *it) { return prepared(it) ? it->n : 0
 size_t rths_int_step_bytes(const rths_integrator *it) {
   return prepared(it) ? it->step_bytes : 0;
 }
+size_t rths_int_pool_used(const rths_integrator *it) { return prepared(it) ? it->pool_used : 0; }

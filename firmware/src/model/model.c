@@ -3,16 +3,14 @@
  * docs/model.md.  prepare is configuration-time (static scratch, la.h eigen solver);
  * every other function is allocation-free, I/O-free and bounded. */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 #include "rths/la.h"
 #include "rths/model.h"
 #include "rths/units.h"
 
-/* configuration-time scratch (prepare is not reentrant, like la.h) */
-static double s_Kinit[RTHS_MAX_DOF * RTHS_MAX_DOF];
-static double s_KIP[RTHS_MAX_DOF * RTHS_MAX_DOF];
-static double s_C[RTHS_MAX_DOF * RTHS_MAX_DOF];
-static double s_CIP[RTHS_MAX_DOF * RTHS_MAX_DOF];
+/* configuration-time scratch (prepare is not reentrant, like la.h); the matrices are
+ * built in the caller's rths_model_mats */
 static double s_w2[RTHS_MAX_DOF];
 
 void rths_model_desc_init(rths_model_desc *d) {
@@ -24,6 +22,32 @@ void rths_model_desc_init(rths_model_desc *d) {
     d->act[k].force_scale = 1.0;
   }
   for (uint32_t k = 0; k < RTHS_MAX_ELEM; ++k) d->elem[k].dof_i = -1;
+}
+
+void rths_model_desc_init_n(rths_model_desc *d, uint32_t n) {
+  if (!d) return;
+  if (n == 0 || n > RTHS_MAX_DOF) {
+    rths_model_desc_init(d);
+    return;
+  }
+  memset(d, 0, offsetof(rths_model_desc, M));
+  const size_t nn = (size_t)n * n;
+  memset(d->M, 0, sizeof(double) * nn);
+  memset(d->K_lin, 0, sizeof(double) * nn);
+  memset(d->C, 0, sizeof(double) * nn);
+  memset(d->iota, 0, sizeof(double) * n);
+  d->damping = 0;
+  d->zeta = 0.0;
+  d->mode_a = d->mode_b = 0;
+  d->ag_offset = d->ag_count = 0;
+  d->ag_dt = 0.0;
+  d->ag_scale = 1.0;
+  d->n_loads = d->n_samples = d->n_elem = d->n_act = 0;
+  for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) {
+    memset(&d->act[k], 0, sizeof d->act[k]);
+    d->act[k].dof_i = -1;
+    d->act[k].force_scale = 1.0;
+  }
 }
 
 void rths_model_desc_set_diag_mass(rths_model_desc *d, uint32_t n, const double *mass) {
@@ -168,12 +192,13 @@ static rths_status validate(const rths_model_desc *d) {
   return RTHS_OK;
 }
 
-rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d) {
-  if (!m || !d) return RTHS_E_NULL;
+rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_model_mats *mx) {
+  if (!m || !d || !mx) return RTHS_E_NULL;
   rths_status s = validate(d);
   if (s != RTHS_OK) return s;
   const uint32_t n = d->n;
   const size_t nn = (size_t)n * n;
+  double *s_Kinit = mx->K_init, *s_KIP = mx->K_IP, *s_C = mx->C, *s_CIP = mx->C_IP;
 
   /* K_init = K_lin + element initial tangents; K_IP = K_init + sum k_est w w^T */
   memcpy(s_Kinit, d->K_lin, sizeof(double) * nn);
@@ -216,15 +241,12 @@ rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d) {
   if (!finite_n(s_C, nn) || !finite_n(s_CIP, nn) || !isfinite(a0) || !isfinite(a1))
     return RTHS_E_NONFINITE;
 
-  /* everything valid: write the model */
-  memset(m, 0, sizeof(*m));
+  /* everything valid: write the model.  Only the parts a model of this size uses are
+   * written (a prepare costs O(n^2 + samples + elements), not the capacity); the rest
+   * of *m is never read. */
+  m->prepared = 0;
   m->n = n;
-  memcpy(m->M, d->M, sizeof(double) * nn);
   memcpy(m->K_lin, d->K_lin, sizeof(double) * nn);
-  memcpy(m->C, s_C, sizeof(double) * nn);
-  memcpy(m->K_init, s_Kinit, sizeof(double) * nn);
-  memcpy(m->K_IP, s_KIP, sizeof(double) * nn);
-  memcpy(m->C_IP, s_CIP, sizeof(double) * nn);
   m->M_diag = 1;
   m->K_lin_zero = 1;
   for (uint32_t j = 0; j < n; ++j)
@@ -251,7 +273,7 @@ rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d) {
     m->elem[k] = d->elem[k];
     s = rths_elem_init(&m->elem[k], &m->committed[k]); /* cannot fail: validated */
     if (s != RTHS_OK) {
-      memset(m, 0, sizeof(*m));
+      m->n = 0;
       return s;
     }
     m->trial[k] = m->committed[k];
