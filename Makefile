@@ -111,7 +111,7 @@ $(BUILD)/obj/firmware/%.o: firmware/%.cpp $(FLAGS_STAMP)
 
 $(BUILD)/obj/hil/%.o: hil/%.c $(FLAGS_STAMP) | $(SCHEMA_OUT)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS_HIL) -Ihil/sil -MMD -MP -c $< -o $@
+	$(CC) $(CFLAGS_HIL) -MMD -MP -c $< -o $@
 
 $(BUILD)/obj/tests/%.o: tests/%.c $(FLAGS_STAMP) | $(SCHEMA_OUT)
 	@mkdir -p $(@D)
@@ -192,7 +192,9 @@ soak: setup
 clean:
 	rm -rf build
 
+include firmware/src/posix/posix.mk
 include firmware/target/target.mk
+include firmware/msg/java.mk
 include deploy/deploy.mk
 include hil/rt/rt.mk
 include tests/fe/fe_elements.mk

@@ -38,23 +38,29 @@ int main(void) {
   row(6, "K_lin (n x n at RTHS_MAX_DOF)", m_klin);
   row(6, "load samples (RTHS_MAX_LOAD_SAMPLES)", m_samp);
   row(6, "elements, committed + trial states", m_elem);
-  row(6, "loads, omega, M iota, the rest", model - m_klin - m_samp - m_elem);
+  row(6, "C (n x n: the stability indicator's v^T C v)", MEMBER(rths_model, C));
+  row(6, "loads, omega, M iota, the rest",
+      model - m_klin - m_samp - m_elem - MEMBER(rths_model, C));
   row(4, "dense integrator (per slot)", integ);
   row(6, "matrix pool (RTHS_INT_POOL_MATS padded matrices)", pool);
   row(6, "state vectors, envelopes", integ - pool);
   row(4, "actuators (ATS windows, compensators, controllers)", act);
   row(4, "the rest (K_T at RTHS_INT_TANGENT_MAX_DOF, step vectors)", slot - model - integ - act);
+  row(2, "staging scratch (one, shared by both slots)", MEMBER(rths_exec, scratch));
+  row(4, "model description (M, K_lin, C, samples, elements)", MEMBER(rths_exec_stage_scratch, desc));
+  row(4, "configuration-time matrices (C, K_init, K_IP, C_IP)", MEMBER(rths_exec_stage_scratch, mats));
   row(2, "decoded records (rths_cfg, views into the blob)", MEMBER(rths_exec, stage));
-  row(2, "mailbox, status, safety state, the rest",
-      sizeof(rths_exec) - sizeof(rths_telem_ring) - 2 * slot - MEMBER(rths_exec, stage));
+  row(2, "online stability indicator window", MEMBER(rths_exec, ind));
+  row(2, "mailbox, status, safety state, LTI staging, the rest",
+      sizeof(rths_exec) - sizeof(rths_telem_ring) - 2 * slot - MEMBER(rths_exec, stage) -
+          MEMBER(rths_exec, scratch) - MEMBER(rths_exec, ind));
   printf("FE parts: none in this build (the FE frame path is not linked)\n");
-  printf("outside the context (configuration-time scratch, static, one per process):\n");
-  row(2, "staging: model description + rths_model_mats", rths_exec_stage_scratch_bytes());
+  printf("outside the context (library configuration-time scratch, static, one per process):\n");
   row(2, "integrator preparation (work matrices + pool being built)", rths_int_scratch_bytes());
 #if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
     RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512
-  printf("round 1 (before issue 17) at these capacities, 67 channels: sizeof(rths_exec) = 25322880 "
-         "bytes (24.15 MiB), 8804224 per slot; staging scratch in the context\n");
+  printf("before issue 17 item 4 (main 3dec489, 83 channels): sizeof(rths_exec) = 26786880 "
+         "bytes (25.55 MiB), 8960128 per slot\n");
 #endif
   return 0;
 }

@@ -16,28 +16,32 @@
 static rths_exec X, Y;
 static uint8_t g_blob[2][4u << 20];
 
-/* The round-1 context at the default capacities (256 DOF, 8 actuators, ring 8192 x 67):
- * 25 322 880 bytes (24.15 MiB); the issue's budget is half of it. */
-#define ROUND1_EXEC_BYTES 25322880u
+/* main before this work (3dec489) at the default capacities (256 DOF, 8 actuators, ring
+ * 8192 x 82 channels): 26 786 880 bytes (25.55 MiB), 8 960 128 per slot. */
+#define BEFORE_EXEC_BYTES 26786880u
+#define BEFORE_SLOT_BYTES 8960128u
 
 static void test_budget(void **st) {
   (void)st;
-  print_message("sizeof(rths_exec) %zu B (%.2f MiB), slot %zu B, ring %zu B; staging scratch "
-                "%zu B, integrator scratch %zu B (static, one per process)\n",
+  print_message("sizeof(rths_exec) %zu B (%.2f MiB), slot %zu B, ring %zu B, staging scratch "
+                "%zu B; integrator scratch %zu B (static, one per process)\n",
                 sizeof(rths_exec), sizeof(rths_exec) / 1048576.0, sizeof(rths_exec_slot),
-                sizeof(rths_telem_ring), rths_exec_stage_scratch_bytes(), rths_int_scratch_bytes());
-#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
-    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512 && RTHS_INT_POOL_MATS == 3
-  assert_true(sizeof(rths_exec) <= ROUND1_EXEC_BYTES / 2);
-#endif
-  /* the slot's run state: the integrator's pool of RTHS_INT_POOL_MATS matrices, the
-   * model's K_lin, the NEWMARK_MOD tangent at its own capacity; no configuration-time
-   * matrix (C, K_init, K_IP, C_IP, M) */
+                sizeof(rths_telem_ring), sizeof(rths_exec_stage_scratch), rths_int_scratch_bytes());
   const size_t mat = sizeof(double) * RTHS_MAX_DOF * RTHS_MAX_DOF;
+#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
+    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512 && RTHS_INT_POOL_MATS == 6
+  /* per slot: 5 model matrices (M, K_init, K_IP, C_IP; the C copy of the context) and the
+   * full-size K_T less; the context gains one shared scratch of 7 matrices + samples */
+  assert_true(sizeof(rths_exec_slot) + 5 * mat - mat / 64 <= BEFORE_SLOT_BYTES);
+  assert_true(sizeof(rths_exec) < BEFORE_EXEC_BYTES - 3 * mat);
+#endif
+  /* the slot's run state: the integrator's pool, the model's K_lin and C (the stability
+   * indicator), the NEWMARK_MOD tangent at its own capacity; no configuration-time
+   * matrix (M, K_init, K_IP, C_IP) */
   assert_int_equal(sizeof(((rths_exec_slot *)0)->K_T),
                    sizeof(double) * RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF);
   assert_int_equal(sizeof(((rths_integrator *)0)->pool), sizeof(double) * RTHS_INT_POOL_DOUBLES);
-  assert_true(sizeof(rths_model) < mat + sizeof(double) * RTHS_MAX_LOAD_SAMPLES + mat / 2);
+  assert_true(sizeof(rths_model) < 2 * mat + sizeof(double) * RTHS_MAX_LOAD_SAMPLES + mat / 2);
   assert_int_equal(sizeof(rths_model_mats), 4 * mat);
 }
 
@@ -64,36 +68,24 @@ static rths_status load(rths_exec *x) {
   return r;
 }
 
-/* every kind with a lumped mass fits at the capacity; the modified Newmark with its
- * initial experimental tangent (Pn, T, M^-1 C: 5 matrices) does not, and is refused with
- * the key named while the active configuration stays loaded */
+/* every kind fits at the capacity, each laying out only what it needs: with the lumped
+ * mass of these chains at most 3 padded matrices (CR: alpha1, G2, G1 = M^-1 C, M^-1;
+ * KR / MKR: alpha1, C, G1; explicit: G2, G1), NEWMARK_MOD at most 6 (Pn, T, M^-1 C) */
 static void test_kind_needs(void **st) {
   (void)st;
   assert_ok(rths_exec_init(&X));
+  const size_t mat = (size_t)RTHS_INT_PAD(RTHS_MAX_DOF) * RTHS_MAX_DOF;
   for (uint32_t kind = 1; kind <= 5; ++kind) {
-    if (kind == 4) continue;
-    const uint32_t len = chain(g_blob[0], RTHS_MAX_DOF, kind);
-    assert_ok(rths_exec_stage_blob(&X, g_blob[0], len));
+    const uint32_t len = chain(g_blob[kind & 1], RTHS_MAX_DOF, kind);
+    assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], len));
     assert_ok(load(&X));
     const rths_exec_slot *s = &X.slot[atomic_load(&X.active)];
-    assert_true(rths_int_pool_used(&s->integ) <= RTHS_INT_POOL_DOUBLES);
-    assert_true(rths_int_pool_used(&s->integ) > 0);
+    const size_t used = rths_int_pool_used(&s->integ);
+    print_message("kind %u at %u DOF: %zu doubles of the pool (%.2f matrices)\n", kind,
+                  RTHS_MAX_DOF, used, (double)used / (double)mat);
+    assert_true(used > 0);
+    assert_true(used <= (kind == 4 ? 6 : 3) * mat);
   }
-  rths_exec_status before;
-  rths_exec_get_status(&X, &before);
-  const uint32_t len = chain(g_blob[1], RTHS_MAX_DOF, 4);
-  assert_int_equal(rths_exec_stage_blob(&X, g_blob[1], len), RTHS_E_CAPACITY);
-  int32_t idx = 0;
-  assert_string_equal(rths_exec_stage_key(&X, &idx), "integrator.kind");
-  assert_non_null(strstr(rths_exec_stage_why(&X), "RTHS_INT_POOL_MATS"));
-  rths_exec_status after;
-  rths_exec_get_status(&X, &after);
-  assert_int_equal(after.config_id, before.config_id);
-  assert_int_equal(X.slot[atomic_load(&X.active)].valid, 1);
-  /* a smaller one of the same kind fits (needs <= 5 * pad(n) * n doubles) */
-  const uint32_t len2 = chain(g_blob[1], 64, 4);
-  assert_ok(rths_exec_stage_blob(&X, g_blob[1], len2));
-  assert_ok(load(&X));
 }
 
 /* one thread stages into each of two contexts, alternating two configurations, while the

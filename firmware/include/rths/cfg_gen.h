@@ -26,7 +26,20 @@ typedef enum {
   RTHS_CFG_COMPENSATOR_STATES = 3, /* states: u + tau v + tau^2 a / 2 from the integrator's states */
   RTHS_CFG_COMPENSATOR_INVERSE = 4, /* inverse: inverse compensation (Chen & Ricles 2009), `alpha` */
   RTHS_CFG_COMPENSATOR_ATS = 5, /* ats: adaptive time series (Chae et al. 2013): [actuator.ats] */
+  RTHS_CFG_COMPENSATOR_LTI = 6, /* lti: discrete LTI controller cascade on [target, measured] at the tick rate: [actuator.lti] (docs/control.md 11) */
 } rths_cfg_enum_compensator;
+/* anti-windup of an LTI stage at its output saturation (rths/lti.h) */
+typedef enum {
+  RTHS_CFG_LTI_AW_NONE = 0, /* none: the state ignores the saturation */
+  RTHS_CFG_LTI_AW_BACKCALC = 1, /* backcalc: back-calculation with a given gain L (rho(A - L C) < 1 checked) */
+  RTHS_CFG_LTI_AW_HANUS = 2, /* hanus: self-conditioned, L = B D^-1 (nu = ny, D invertible) */
+} rths_cfg_enum_lti_aw;
+/* DOF of the setup's node that an actuator's coordinate is (rths/setup.h) */
+typedef enum {
+  RTHS_CFG_SETUP_DOF_UX = 0, /* ux: translation x, m (force N) */
+  RTHS_CFG_SETUP_DOF_UY = 1, /* uy: translation y, m (force N) */
+  RTHS_CFG_SETUP_DOF_RZ = 2, /* rz: rotation about z, rad (moment N m) */
+} rths_cfg_enum_setup_dof;
 /* form of the second-order extrapolation */
 typedef enum {
   RTHS_CFG_MFF_VARIANT_LAGRANGE = 0, /* lagrange: Lagrange polynomial through the last three samples (exact on quadratics) */
@@ -102,13 +115,15 @@ typedef enum {
   RTHS_CFG_EMU_SPEC_MR = 3, /* mr: Spencer modified Bouc-Wen MR damper */
   RTHS_CFG_EMU_SPEC_CUREE = 4, /* curee: CUREE wood shear wall */
 } rths_cfg_enum_emu_spec;
-/* injected sensor fault */
+/* injected sensor or laboratory I/O fault */
 typedef enum {
   RTHS_CFG_EMU_FAULT_DROPOUT = 1, /* dropout: no new sample, held reading, flagged stale */
   RTHS_CFG_EMU_FAULT_DROPOUT_ZERO = 2, /* dropout_zero: no new sample, reading 0, flagged stale */
   RTHS_CFG_EMU_FAULT_NAN = 3, /* nan: reading NaN */
   RTHS_CFG_EMU_FAULT_STUCK = 4, /* stuck: reading frozen, not flagged */
   RTHS_CFG_EMU_FAULT_SPIKE = 5, /* spike: reading + value for one sample */
+  RTHS_CFG_EMU_FAULT_IO_ERROR = 6, /* io_error: I/O fault: the read of these readings fails (a hal error; rths_lab.h) */
+  RTHS_CFG_EMU_FAULT_INTERLOCK = 7, /* interlock: I/O fault: the hardware E-stop / interlock input is tripped */
 } rths_cfg_enum_emu_fault;
 /* sensor channel */
 typedef enum {
@@ -137,13 +152,22 @@ enum {
   RTHS_TAG_MR = 0x0033, /* MR damper controller of one actuator */
   RTHS_TAG_IFF = 0x0034, /* hybrid viscous damper: integral force feedback of the actuator stroke (seed 003) */
   RTHS_TAG_ACT_IO = 0x0035, /* specimen <-> model scaling of one actuator */
+  RTHS_TAG_ACT_CAL = 0x0070, /* I/O calibration of one actuator's channels (readings: SI = gain x lab value + offset; commands: lab value = gain x SI + offset) and the force zeroing step before ARM */
   RTHS_TAG_SAFETY = 0x0040, /* limits of one actuator (0 disables an optional check) */
   RTHS_TAG_SAFETY_GLOBAL = 0x0041, /* limits of the whole run */
+  RTHS_TAG_LTI = 0x0060, /* LTI controller cascade of one actuator (compensator kind lti, docs/control.md 11): the cascade; its stages are lti_stage records */
+  RTHS_TAG_LTI_STAGE = 0x0061, /* one stage of an actuator's LTI cascade: y = C x + D u, x+ = A x + B u + L (ys - y), between an A/D and a D/A (rths/lti.h); signals in m */
+  RTHS_TAG_SETUP = 0x0062, /* experimental setup: the actuators with an [actuator.setup] table drive one node through a rigid coupler (rths/setup.h, docs/control.md 12) */
+  RTHS_TAG_SETUP_ACT = 0x0063, /* one actuator of the experimental setup: its coordinate is the model DOF its `between` names */
+  RTHS_TAG_SAFE_IND = 0x0064, /* online energy stability indicator (rths/safe_ind.h, docs/control.md 13): HOLD with reason energy when the loop injects more energy than the numerical substructure dissipates */
   RTHS_TAG_EMU_GLOBAL = 0x8001, /* the emulated laboratory */
   RTHS_TAG_EMU_ACT = 0x8002, /* emulated actuator */
   RTHS_TAG_EMU_SPEC = 0x8003, /* emulated specimen of one actuator */
   RTHS_TAG_EMU_SENSOR = 0x8004, /* emulated sensors of one actuator: reading = adc(true + noise) */
-  RTHS_TAG_EMU_FAULT = 0x8005, /* a scheduled sensor fault */
+  RTHS_TAG_EMU_DAQ = 0x8020, /* the emulated lab's data acquisition of one actuator: its sensors' true offsets (the lab delivers readings through the actuator's [actuator.calibration], inverted) */
+  RTHS_TAG_EMU_FAULT = 0x8005, /* a scheduled sensor or laboratory I/O fault */
+  RTHS_TAG_EMU_COUPLED = 0x8010, /* coupled multi-actuator plant: the emulated actuators drive one frame node through stiff links to a rigid coupler (rths_emu/coupled.h, docs/hil.md) */
+  RTHS_TAG_EMU_COUPLED_ACT = 0x8011, /* geometry of one emulated actuator of the coupled plant */
   RTHS_TAG_EMU_FIRST = 0x8000
 };
 
@@ -368,6 +392,22 @@ typedef struct {
   uint32_t use_force; /* false: the measured force is logged but does not enter the model */
 } rths_cfg_act_io;
 void rths_cfg_act_io_default(rths_cfg_act_io *r);
+/* 0x0070 ACT_CAL: I/O calibration of one actuator's channels (readings: SI = gain x lab value + offset; commands: lab value = gain x SI + offset) and the force zeroing step before ARM (actuator) */
+typedef struct {
+  double disp_gain; /* m per lab unit of the displacement reading (nonzero) */
+  double disp_offset; /* displacement at lab value 0, m */
+  double force_gain; /* N per lab unit of the load-cell reading (nonzero) */
+  double force_offset; /* force at lab value 0 (before zeroing), N */
+  double current_gain; /* A per lab unit of the MR current reading (nonzero) */
+  double current_offset; /* current at lab value 0, A */
+  double cmd_gain; /* lab units per m of the displacement command (nonzero) */
+  double cmd_offset; /* lab value of the command 0 m */
+  double i_cmd_gain; /* lab units per A of the MR current command (nonzero) */
+  double i_cmd_offset; /* lab value of the current command 0 A */
+  uint32_t zero_force; /* ARM first measures the force offset with the actuator held (load-cell tare), subtracts it from then on and logs it (channel act{k}.force_zero) */
+  uint32_t zero_ticks; /* ticks averaged by the zeroing step */
+} rths_cfg_act_cal;
+void rths_cfg_act_cal_default(rths_cfg_act_cal *r);
 /* 0x0040 SAFETY: limits of one actuator (0 disables an optional check) (actuator) */
 typedef struct {
   double x_min; /* lower stroke limit, m */
@@ -392,6 +432,67 @@ typedef struct {
   uint32_t stale_ticks; /* consecutive periods without a new sample from the I/O backend before the safety trips sensor_lost */
 } rths_cfg_safety_global;
 void rths_cfg_safety_global_default(rths_cfg_safety_global *r);
+/* 0x0060 LTI: LTI controller cascade of one actuator (compensator kind lti, docs/control.md 11): the cascade; its stages are lti_stage records (actuator) */
+typedef struct {
+  uint32_t n_stages; /* stages of the cascade */
+  double rho_max; /* refuse a stage whose spectral radius rho(A) exceeds this (0: report only; the default 1 + 1e-9 accepts integrators) */
+} rths_cfg_lti;
+void rths_cfg_lti_default(rths_cfg_lti *r);
+/* 0x0061 LTI_STAGE: one stage of an actuator's LTI cascade: y = C x + D u, x+ = A x + B u + L (ys - y), between an A/D and a D/A (rths/lti.h); signals in m (list) */
+typedef struct {
+  uint32_t act; /* actuator */
+  uint32_t stage; /* position in the cascade */
+  uint32_t nx; /* states */
+  uint32_t nu; /* inputs */
+  uint32_t ny; /* outputs */
+  uint32_t src[4]; /* bus index of each of the nu inputs, then 0 (RTHS_LTI_MAX_IO entries; the firmware checks a stage reads only earlier stages) */
+  rths_cfg_enum_lti_aw aw; /* anti-windup at the output saturation */
+  uint32_t saturate; /* the block's own output limits apply */
+  double y_lo; /* lower output limit, m */
+  double y_hi; /* upper output limit, m */
+  uint32_t adc_on; /* an A/D converter on the stage's inputs */
+  double adc_q; /* A/D quantization step (0: none; 18 bits: 2^-18 m), m */
+  double adc_lo; /* A/D saturation, low, m */
+  double adc_hi; /* A/D saturation, high, m */
+  uint32_t dac_on; /* a D/A converter on the stage's outputs (its range is the stage's saturation for the anti-windup) */
+  double dac_q; /* D/A quantization step (0: none), m */
+  double dac_lo; /* D/A saturation, low, m */
+  double dac_hi; /* D/A saturation, high, m */
+  uint32_t na; /* entries of A */
+  uint32_t nb; /* entries of B */
+  uint32_t nc; /* entries of C */
+  uint32_t nd; /* entries of D */
+  uint32_t nl; /* entries of L */
+  rths_cfg_arr A; /* state matrix (nx x nx: rows in the file, column-major on the wire) */
+  rths_cfg_arr B; /* input matrix (nx x nu) */
+  rths_cfg_arr C; /* output matrix (ny x nx) */
+  rths_cfg_arr D; /* direct feedthrough (ny x nu) */
+  rths_cfg_arr L; /* back-calculation gain (nx x ny; anti_windup = backcalc only) */
+} rths_cfg_lti_stage;
+void rths_cfg_lti_stage_default(rths_cfg_lti_stage *r);
+/* 0x0062 SETUP: experimental setup: the actuators with an [actuator.setup] table drive one node through a rigid coupler (rths/setup.h, docs/control.md 12) (one) */
+typedef struct {
+  uint32_t n_newton; /* Newton iterations of the forward kinematics per tick (a fixed count, warm-started from the last tick) */
+  uint32_t small_angle; /* true: every map linearized at the reference pose (OpenFresco nlGeom = 0) */
+} rths_cfg_setup;
+void rths_cfg_setup_default(rths_cfg_setup *r);
+/* 0x0063 SETUP_ACT: one actuator of the experimental setup: its coordinate is the model DOF its `between` names (actuator) */
+typedef struct {
+  rths_cfg_enum_setup_dof dof; /* the node DOF the actuator's coordinate is (ux, uy: m; rz: rad, and k_est/c_est in N*m, N*m*s) */
+  double base[2]; /* fixed end (clevis) B = [x, y] in the setup frame (origin at the node's reference position), m */
+  double attach[2]; /* coupler point a = [x, y] relative to the node (at rz = 0), m */
+} rths_cfg_setup_act;
+void rths_cfg_setup_act_default(rths_cfg_setup_act *r);
+/* 0x0064 SAFE_IND: online energy stability indicator (rths/safe_ind.h, docs/control.md 13): HOLD with reason energy when the loop injects more energy than the numerical substructure dissipates (one) */
+typedef struct {
+  double window; /* sliding window of the energy sums (a few periods of the dominant mode), s */
+  double threshold; /* trip when E_injected / (E_dissipated + energy_floor) exceeds this (1: the derived stability boundary) */
+  double e_min; /* injected energy in the window below which it never trips: the sensor-noise floor of E_injected, J */
+  double e_floor; /* added to the dissipated energy (no division by ~0 at rest), J */
+  double hold; /* time the ratio must stay above the threshold before the trip, s */
+  rths_cfg_arr c_exp; /* known viscous damping of each actuator's specimen, counted as dissipated (0: not counted, conservative), N*s/m */
+} rths_cfg_safe_ind;
+void rths_cfg_safe_ind_default(rths_cfg_safe_ind *r);
 /* 0x8001 EMU_GLOBAL: the emulated laboratory (one) */
 typedef struct {
   uint64_t seed; /* PRNG seed (noise, perturbation draws) */
@@ -513,7 +614,13 @@ typedef struct {
   double current_full_scale; /* ADC full scale, A */
 } rths_cfg_emu_sensor;
 void rths_cfg_emu_sensor_default(rths_cfg_emu_sensor *r);
-/* 0x8005 EMU_FAULT: a scheduled sensor fault (list) */
+/* 0x8020 EMU_DAQ: the emulated lab's data acquisition of one actuator: its sensors' true offsets (the lab delivers readings through the actuator's [actuator.calibration], inverted) (actuator) */
+typedef struct {
+  double force_offset; /* load-cell offset: reading = true force + offset (what the zeroing step removes), N */
+  double disp_offset; /* displacement transducer offset: reading = true displacement + offset, m */
+} rths_cfg_emu_daq;
+void rths_cfg_emu_daq_default(rths_cfg_emu_daq *r);
+/* 0x8005 EMU_FAULT: a scheduled sensor or laboratory I/O fault (list) */
 typedef struct {
   rths_cfg_enum_emu_fault kind; /* fault */
   uint64_t tick; /* first tick affected */
@@ -523,6 +630,456 @@ typedef struct {
   double value; /* spike offset, in the channel's SI unit */
 } rths_cfg_emu_fault;
 void rths_cfg_emu_fault_default(rths_cfg_emu_fault *r);
+/* 0x8010 EMU_COUPLED: coupled multi-actuator plant: the emulated actuators drive one frame node through stiff links to a rigid coupler (rths_emu/coupled.h, docs/hil.md) (one) */
+typedef struct {
+  double k_link; /* axial stiffness actuator -> coupler (clevis pins, load cell, the coupler's flexibility), e.g. 2e8 N/m, N/m */
+  double c_link; /* axial damping of the links, N*s/m */
+  double m_x; /* node mass in x, kg */
+  double m_y; /* node mass in y, kg */
+  double j_z; /* rotational inertia of node + coupler, kg*m**2 */
+  double k_x; /* frame stiffness at the node, x, N/m */
+  double k_y; /* frame stiffness at the node, y, N/m */
+  double k_rz; /* frame rotational stiffness at the node, N m/rad, N*m */
+  double c_x; /* frame damping, x, N*s/m */
+  double c_y; /* frame damping, y, N*s/m */
+  double c_rz; /* frame rotational damping, N m s/rad, N*m*s */
+} rths_cfg_emu_coupled;
+void rths_cfg_emu_coupled_default(rths_cfg_emu_coupled *r);
+/* 0x8011 EMU_COUPLED_ACT: geometry of one emulated actuator of the coupled plant (actuator) */
+typedef struct {
+  double base[2]; /* clevis B = [x, y] of the emulated actuator, m */
+  double attach[2]; /* coupler point a = [x, y] relative to the node, m */
+} rths_cfg_emu_coupled_act;
+void rths_cfg_emu_coupled_act_default(rths_cfg_emu_coupled_act *r);
+
+/* ---- numeric bounds of scalar fields, for code that checks a value outside a record
+ * (live gains, module validation): the schema's numbers, never written twice ---- */
+#define RTHS_CFG_RUN_RATE_HZ_MIN 256.0
+#define RTHS_CFG_RUN_RATE_HZ_MAX 20000.0
+#define RTHS_CFG_RUN_N_SUB_MIN 1.0
+#define RTHS_CFG_RUN_N_SUB_MAX 64.0
+#define RTHS_CFG_RUN_DURATION_S_MAX 1000000.0
+#define RTHS_CFG_RUN_DURATION_S_GT 0.0
+#define RTHS_CFG_RUN_ARM_VELOCITY_MAX 10.0
+#define RTHS_CFG_RUN_ARM_VELOCITY_GT 0.0
+#define RTHS_CFG_RUN_N_ACT_MIN 1.0
+#define RTHS_CFG_MONITOR_COUNT_MIN 0.0
+#define RTHS_CFG_MODEL_N_MIN 1.0
+#define RTHS_CFG_MODEL_ZETA_MIN 0.0
+#define RTHS_CFG_MODEL_ZETA_MAX 1.0
+#define RTHS_CFG_MODEL_MODE_A_MIN 0.0
+#define RTHS_CFG_MODEL_MODE_A_MAX 1000000.0
+#define RTHS_CFG_MODEL_MODE_B_MIN 0.0
+#define RTHS_CFG_MODEL_MODE_B_MAX 1000000.0
+#define RTHS_CFG_GROUND_DT_MAX 1.0
+#define RTHS_CFG_GROUND_DT_GT 0.0
+#define RTHS_CFG_GROUND_SCALE_MIN -1000.0
+#define RTHS_CFG_GROUND_SCALE_MAX 1000.0
+#define RTHS_CFG_GROUND_COUNT_MIN 2.0
+#define RTHS_CFG_LOAD_DOF_MIN 0.0
+#define RTHS_CFG_LOAD_AMPLITUDE_MIN -1000000000000.0
+#define RTHS_CFG_LOAD_AMPLITUDE_MAX 1000000000000.0
+#define RTHS_CFG_LOAD_T0_MIN 0.0
+#define RTHS_CFG_LOAD_T0_MAX 1000000.0
+#define RTHS_CFG_LOAD_RAMP_T_RAMP_MAX 1000000.0
+#define RTHS_CFG_LOAD_RAMP_T_RAMP_GT 0.0
+#define RTHS_CFG_LOAD_SINE_TRAIN_PERIOD_MAX 1000000.0
+#define RTHS_CFG_LOAD_SINE_TRAIN_PERIOD_GT 0.0
+#define RTHS_CFG_LOAD_SINE_TRAIN_CYCLES_MAX 1000000000.0
+#define RTHS_CFG_LOAD_SINE_TRAIN_CYCLES_GT 0.0
+#define RTHS_CFG_LOAD_TABLE_DT_MAX 1000.0
+#define RTHS_CFG_LOAD_TABLE_DT_GT 0.0
+#define RTHS_CFG_LOAD_TABLE_COUNT_MIN 2.0
+#define RTHS_CFG_ELEMENT_DOF_I_MIN -1.0
+#define RTHS_CFG_ELEMENT_DOF_J_MIN 0.0
+#define RTHS_CFG_ELEMENT_LINEAR_K_MIN -1000000000000000.0
+#define RTHS_CFG_ELEMENT_LINEAR_K_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_LINEAR_C_MIN 0.0
+#define RTHS_CFG_ELEMENT_LINEAR_C_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_BILINEAR_K0_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_BILINEAR_K0_GT 0.0
+#define RTHS_CFG_ELEMENT_BILINEAR_FY_MAX 1000000000000.0
+#define RTHS_CFG_ELEMENT_BILINEAR_FY_GT 0.0
+#define RTHS_CFG_ELEMENT_BILINEAR_B_MIN 0.0
+#define RTHS_CFG_ELEMENT_BILINEAR_B_LT 1.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_ALPHA_MIN 0.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_ALPHA_MAX 1.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_K0_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_K0_GT 0.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_N_MIN 1.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_N_MAX 50.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_GAMMA_MIN -1e+30
+#define RTHS_CFG_ELEMENT_BOUCWEN_GAMMA_MAX 1e+30
+#define RTHS_CFG_ELEMENT_BOUCWEN_BETA_MIN -1e+30
+#define RTHS_CFG_ELEMENT_BOUCWEN_BETA_MAX 1e+30
+#define RTHS_CFG_ELEMENT_BOUCWEN_A0_MAX 1000000.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_A0_GT 0.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_DELTA_A_MIN 0.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_DELTA_A_MAX 1000000000000.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_DELTA_NU_MIN 0.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_DELTA_NU_MAX 1000000000000.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_DELTA_ETA_MIN 0.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_DELTA_ETA_MAX 1000000000000.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_TOL_MAX 1.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_TOL_GT 0.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_MAX_ITER_MIN 1.0
+#define RTHS_CFG_ELEMENT_BOUCWEN_MAX_ITER_MAX 200.0
+#define RTHS_CFG_ELEMENT_CUREE_F0_MAX 1000000000000.0
+#define RTHS_CFG_ELEMENT_CUREE_F0_GT 0.0
+#define RTHS_CFG_ELEMENT_CUREE_FI_MIN 0.0
+#define RTHS_CFG_ELEMENT_CUREE_FI_MAX 1000000000000.0
+#define RTHS_CFG_ELEMENT_CUREE_DU_MAX 100.0
+#define RTHS_CFG_ELEMENT_CUREE_DU_GT 0.0
+#define RTHS_CFG_ELEMENT_CUREE_K0_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_CUREE_K0_GT 0.0
+#define RTHS_CFG_ELEMENT_CUREE_R1_MIN 0.0
+#define RTHS_CFG_ELEMENT_CUREE_R1_LT 1.0
+#define RTHS_CFG_ELEMENT_CUREE_R2_MIN -1000.0
+#define RTHS_CFG_ELEMENT_CUREE_R2_LT 0.0
+#define RTHS_CFG_ELEMENT_CUREE_R3_MAX 1000.0
+#define RTHS_CFG_ELEMENT_CUREE_R3_GT 0.0
+#define RTHS_CFG_ELEMENT_CUREE_R4_GT 0.0
+#define RTHS_CFG_ELEMENT_CUREE_R4_LT 1.0
+#define RTHS_CFG_ELEMENT_CUREE_ALPHA_MIN 0.0
+#define RTHS_CFG_ELEMENT_CUREE_ALPHA_MAX 1.0
+#define RTHS_CFG_ELEMENT_CUREE_BETA_MIN 1.0
+#define RTHS_CFG_ELEMENT_CUREE_BETA_MAX 1000.0
+#define RTHS_CFG_ELEMENT_VISCOUS_TOGGLE_C0_MIN 0.0
+#define RTHS_CFG_ELEMENT_VISCOUS_TOGGLE_C0_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_VISCOUS_TOGGLE_F_MIN -1000.0
+#define RTHS_CFG_ELEMENT_VISCOUS_TOGGLE_F_MAX 1000.0
+#define RTHS_CFG_ELEMENT_MAXWELL_K_D_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_MAXWELL_K_D_GT 0.0
+#define RTHS_CFG_ELEMENT_MAXWELL_C_D_MAX 1000000000000000.0
+#define RTHS_CFG_ELEMENT_MAXWELL_C_D_GT 0.0
+#define RTHS_CFG_ELEMENT_MAXWELL_ALPHA_MIN 0.05
+#define RTHS_CFG_ELEMENT_MAXWELL_ALPHA_MAX 1.0
+#define RTHS_CFG_ELEMENT_MAXWELL_SUBSTEPS_MIN 0.0
+#define RTHS_CFG_ELEMENT_MAXWELL_SUBSTEPS_MAX 64.0
+#define RTHS_CFG_EXP_ACT_DOF_I_MIN -1.0
+#define RTHS_CFG_EXP_ACT_DOF_J_MIN 0.0
+#define RTHS_CFG_EXP_ACT_K_EST_MIN 0.0
+#define RTHS_CFG_EXP_ACT_K_EST_MAX 1000000000000.0
+#define RTHS_CFG_EXP_ACT_C_EST_MIN 0.0
+#define RTHS_CFG_EXP_ACT_C_EST_MAX 1000000000000.0
+#define RTHS_CFG_EXP_ACT_FORCE_SCALE_MAX 1000000.0
+#define RTHS_CFG_EXP_ACT_FORCE_SCALE_GT 0.0
+#define RTHS_CFG_INTEGRATOR_RHO_INF_MIN 0.0
+#define RTHS_CFG_INTEGRATOR_RHO_INF_MAX 1.0
+#define RTHS_CFG_INTEGRATOR_GAMMA_MIN 0.0
+#define RTHS_CFG_INTEGRATOR_GAMMA_MAX 10.0
+#define RTHS_CFG_INTEGRATOR_BETA_MIN 0.0
+#define RTHS_CFG_INTEGRATOR_BETA_MAX 10.0
+#define RTHS_CFG_COMP_TAU_MIN 0.0
+#define RTHS_CFG_COMP_TAU_MAX 1.0
+#define RTHS_CFG_COMP_ALPHA_MIN 1.0
+#define RTHS_CFG_COMP_ALPHA_MAX 1000.0
+#define RTHS_CFG_ATS_WINDOW_MAX 10.0
+#define RTHS_CFG_ATS_WINDOW_GT 0.0
+#define RTHS_CFG_ATS_SN_MIN 1.0
+#define RTHS_CFG_ATS_TRIGGER_MIN 0.0
+#define RTHS_CFG_ATS_TRIGGER_MAX 1.0
+#define RTHS_CFG_ATS_FILT_ORDER_MIN 0.0
+#define RTHS_CFG_ATS_FILT_FC_GT 0.0
+#define RTHS_CFG_SHAPING_ORDER_MIN 0.0
+#define RTHS_CFG_SHAPING_ORDER_MAX 3.0
+#define RTHS_CFG_MR_OUT_MAX_MAX 100.0
+#define RTHS_CFG_MR_OUT_MAX_GT 0.0
+#define RTHS_CFG_MR_OUT_SAFE_MIN 0.0
+#define RTHS_CFG_MR_C_E_MIN -1.0
+#define RTHS_CFG_MR_C_E_MAX 1000000000000.0
+#define RTHS_CFG_MR_FORCE_SCALE_MAX 1000000.0
+#define RTHS_CFG_MR_FORCE_SCALE_GT 0.0
+#define RTHS_CFG_IFF_M_MIN -100.0
+#define RTHS_CFG_IFF_M_LT 1.0
+#define RTHS_CFG_IFF_C_TOT_MAX 1000000000000.0
+#define RTHS_CFG_IFF_C_TOT_GT 0.0
+#define RTHS_CFG_IFF_GAMMA_MIN 0.0
+#define RTHS_CFG_IFF_GAMMA_MAX 1.0
+#define RTHS_CFG_IFF_OMEGA_S_MAX 100000.0
+#define RTHS_CFG_IFF_OMEGA_S_GT 0.0
+#define RTHS_CFG_IFF_OMEGA_Q_MIN 0.0
+#define RTHS_CFG_IFF_OMEGA_Q_MAX 100000.0
+#define RTHS_CFG_IFF_TAU_MIN 0.0
+#define RTHS_CFG_IFF_TAU_MAX 100.0
+#define RTHS_CFG_IFF_TAU_F_MIN 0.0
+#define RTHS_CFG_IFF_TAU_F_MAX 100.0
+#define RTHS_CFG_IFF_OMEGA_F_MIN 0.0
+#define RTHS_CFG_IFF_OMEGA_F_MAX 100000.0
+#define RTHS_CFG_ACT_IO_DISP_SCALE_MIN -1000000.0
+#define RTHS_CFG_ACT_IO_DISP_SCALE_MAX 1000000.0
+#define RTHS_CFG_ACT_CAL_DISP_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_DISP_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_DISP_OFFSET_MIN -10.0
+#define RTHS_CFG_ACT_CAL_DISP_OFFSET_MAX 10.0
+#define RTHS_CFG_ACT_CAL_FORCE_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_FORCE_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_FORCE_OFFSET_MIN -1000000000.0
+#define RTHS_CFG_ACT_CAL_FORCE_OFFSET_MAX 1000000000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_OFFSET_MIN -1000.0
+#define RTHS_CFG_ACT_CAL_CURRENT_OFFSET_MAX 1000.0
+#define RTHS_CFG_ACT_CAL_CMD_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_CMD_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_CMD_OFFSET_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_CMD_OFFSET_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_GAIN_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_GAIN_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_OFFSET_MIN -1000000000000.0
+#define RTHS_CFG_ACT_CAL_I_CMD_OFFSET_MAX 1000000000000.0
+#define RTHS_CFG_ACT_CAL_ZERO_TICKS_MIN 1.0
+#define RTHS_CFG_ACT_CAL_ZERO_TICKS_MAX 1000000.0
+#define RTHS_CFG_SAFETY_X_MIN_MIN -10.0
+#define RTHS_CFG_SAFETY_X_MIN_MAX 10.0
+#define RTHS_CFG_SAFETY_X_MAX_MIN -10.0
+#define RTHS_CFG_SAFETY_X_MAX_MAX 10.0
+#define RTHS_CFG_SAFETY_V_MAX_MAX 100.0
+#define RTHS_CFG_SAFETY_V_MAX_GT 0.0
+#define RTHS_CFG_SAFETY_V_MAX_MEAS_MIN 0.0
+#define RTHS_CFG_SAFETY_V_MAX_MEAS_MAX 100.0
+#define RTHS_CFG_SAFETY_A_MAX_MIN 0.0
+#define RTHS_CFG_SAFETY_A_MAX_MAX 10000.0
+#define RTHS_CFG_SAFETY_F_MAX_MIN 0.0
+#define RTHS_CFG_SAFETY_F_MAX_MAX 1000000000.0
+#define RTHS_CFG_SAFETY_RATE_MAX_MIN 0.0
+#define RTHS_CFG_SAFETY_RATE_MAX_MAX 100.0
+#define RTHS_CFG_SAFETY_JUMP_MAX_MIN 0.0
+#define RTHS_CFG_SAFETY_JUMP_MAX_MAX 10.0
+#define RTHS_CFG_SAFETY_STUCK_TICKS_MIN 0.0
+#define RTHS_CFG_SAFETY_STUCK_TICKS_MAX 10000000.0
+#define RTHS_CFG_SAFETY_STUCK_EPS_MIN 0.0
+#define RTHS_CFG_SAFETY_STUCK_EPS_MAX 1.0
+#define RTHS_CFG_SAFETY_STUCK_MOVE_MIN 0.0
+#define RTHS_CFG_SAFETY_STUCK_MOVE_MAX 1.0
+#define RTHS_CFG_SAFETY_I_MAX_MIN 0.0
+#define RTHS_CFG_SAFETY_I_MAX_MAX 100.0
+#define RTHS_CFG_SAFETY_I_SAFE_MIN 0.0
+#define RTHS_CFG_SAFETY_GLOBAL_V_HOLD_MAX 10.0
+#define RTHS_CFG_SAFETY_GLOBAL_V_HOLD_GT 0.0
+#define RTHS_CFG_SAFETY_GLOBAL_OVERRUN_BUDGET_MIN 0.0
+#define RTHS_CFG_SAFETY_GLOBAL_OVERRUN_BUDGET_MAX 4294967295.0
+#define RTHS_CFG_SAFETY_GLOBAL_STALE_TICKS_MIN 1.0
+#define RTHS_CFG_SAFETY_GLOBAL_STALE_TICKS_MAX 1000000.0
+#define RTHS_CFG_LTI_N_STAGES_MIN 1.0
+#define RTHS_CFG_LTI_RHO_MAX_MIN 0.0
+#define RTHS_CFG_LTI_RHO_MAX_MAX 10.0
+#define RTHS_CFG_LTI_STAGE_ACT_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_STAGE_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_NX_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_NU_MIN 1.0
+#define RTHS_CFG_LTI_STAGE_NY_MIN 1.0
+#define RTHS_CFG_LTI_STAGE_Y_LO_MIN -10.0
+#define RTHS_CFG_LTI_STAGE_Y_LO_MAX 10.0
+#define RTHS_CFG_LTI_STAGE_Y_HI_MIN -10.0
+#define RTHS_CFG_LTI_STAGE_Y_HI_MAX 10.0
+#define RTHS_CFG_LTI_STAGE_ADC_Q_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_ADC_Q_MAX 1.0
+#define RTHS_CFG_LTI_STAGE_ADC_LO_MIN -10.0
+#define RTHS_CFG_LTI_STAGE_ADC_LO_MAX 10.0
+#define RTHS_CFG_LTI_STAGE_ADC_HI_MIN -10.0
+#define RTHS_CFG_LTI_STAGE_ADC_HI_MAX 10.0
+#define RTHS_CFG_LTI_STAGE_DAC_Q_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_DAC_Q_MAX 1.0
+#define RTHS_CFG_LTI_STAGE_DAC_LO_MIN -10.0
+#define RTHS_CFG_LTI_STAGE_DAC_LO_MAX 10.0
+#define RTHS_CFG_LTI_STAGE_DAC_HI_MIN -10.0
+#define RTHS_CFG_LTI_STAGE_DAC_HI_MAX 10.0
+#define RTHS_CFG_LTI_STAGE_NA_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_NB_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_NC_MIN 0.0
+#define RTHS_CFG_LTI_STAGE_ND_MIN 1.0
+#define RTHS_CFG_LTI_STAGE_NL_MIN 0.0
+#define RTHS_CFG_SETUP_N_NEWTON_MIN 1.0
+#define RTHS_CFG_SAFE_IND_WINDOW_MAX 100.0
+#define RTHS_CFG_SAFE_IND_WINDOW_GT 0.0
+#define RTHS_CFG_SAFE_IND_THRESHOLD_MAX 1000000.0
+#define RTHS_CFG_SAFE_IND_THRESHOLD_GT 0.0
+#define RTHS_CFG_SAFE_IND_E_MIN_MIN 0.0
+#define RTHS_CFG_SAFE_IND_E_MIN_MAX 1000000000000.0
+#define RTHS_CFG_SAFE_IND_E_FLOOR_MAX 1000000000000.0
+#define RTHS_CFG_SAFE_IND_E_FLOOR_GT 0.0
+#define RTHS_CFG_SAFE_IND_HOLD_MAX 100.0
+#define RTHS_CFG_SAFE_IND_HOLD_GT 0.0
+#define RTHS_CFG_EMU_GLOBAL_SEED_MIN 0.0
+#define RTHS_CFG_EMU_GLOBAL_SEED_MAX 9007199254740992.0
+#define RTHS_CFG_EMU_GLOBAL_RTOL_MAX 0.01
+#define RTHS_CFG_EMU_GLOBAL_RTOL_GT 0.0
+#define RTHS_CFG_EMU_ACT_M_ACT_MIN 0.0
+#define RTHS_CFG_EMU_ACT_M_ACT_MAX 1000000.0
+#define RTHS_CFG_EMU_ACT_STROKE_MIN 0.0
+#define RTHS_CFG_EMU_ACT_STROKE_MAX 10.0
+#define RTHS_CFG_EMU_ACT_V_MAX_MIN 0.0
+#define RTHS_CFG_EMU_ACT_V_MAX_MAX 100.0
+#define RTHS_CFG_EMU_ACT_F_MAX_MIN 0.0
+#define RTHS_CFG_EMU_ACT_F_MAX_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_GAIN_MAX 10.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_GAIN_GT 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_A1B0_MAX 1e+20
+#define RTHS_CFG_EMU_ACT_BENCHMARK_A1B0_GT 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_A2_MIN 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_A2_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_BETA1_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_BETA1_GT 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_BETA2_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_BETA2_GT 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_A3_MIN 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_A3_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_BETA1_MIN 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_BETA1_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_BETA2_MIN 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_BETA2_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_A3_MIN 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_A3_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_KE_MIN 0.0
+#define RTHS_CFG_EMU_ACT_BENCHMARK_SIGMA_KE_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_P_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_P_GT 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_TAU_V_MAX 10.0
+#define RTHS_CFG_EMU_ACT_SERVO_TAU_V_GT 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_V_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_V_GT 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_Q_MAX 1000000000.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_Q_GT 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_C_MIN 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_K_C_MAX 1.0
+#define RTHS_CFG_EMU_ACT_SERVO_A_MAX 100.0
+#define RTHS_CFG_EMU_ACT_SERVO_A_GT 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_C_L_MIN 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_C_L_MAX 1.0
+#define RTHS_CFG_EMU_ACT_SERVO_V_T_MAX 100.0
+#define RTHS_CFG_EMU_ACT_SERVO_V_T_GT 0.0
+#define RTHS_CFG_EMU_ACT_SERVO_BETA_E_MAX 1000000000000.0
+#define RTHS_CFG_EMU_ACT_SERVO_BETA_E_GT 0.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_TAU_MIN 0.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_TAU_MAX 1.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_ORDER_MIN 0.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_ORDER_MAX 2.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_T_MIN 0.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_T_MAX 100.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_WN_MIN 0.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_WN_MAX 1000000.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_ZETA_MIN 0.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_ZETA_MAX 100.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_GAIN_MAX 10.0
+#define RTHS_CFG_EMU_ACT_DELAY_LAG_GAIN_GT 0.0
+#define RTHS_CFG_EMU_SPEC_TOGGLE_C0_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_TOGGLE_C0_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_TOGGLE_F_MAX 1000.0
+#define RTHS_CFG_EMU_SPEC_TOGGLE_F_GT 0.0
+#define RTHS_CFG_EMU_SPEC_MSD_M_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MSD_M_MAX 1000000000.0
+#define RTHS_CFG_EMU_SPEC_MSD_C_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MSD_C_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MSD_K_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MSD_K_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_SPEC_MAXWELL_C_D_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_SPEC_MAXWELL_C_D_GT 0.0
+#define RTHS_CFG_EMU_SPEC_MAXWELL_ALPHA_MIN 0.1
+#define RTHS_CFG_EMU_SPEC_MAXWELL_ALPHA_MAX 2.0
+#define RTHS_CFG_EMU_SPEC_MAXWELL_K_D_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_SPEC_MAXWELL_K_D_GT 0.0
+#define RTHS_CFG_EMU_SPEC_MR_C0A_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_C0A_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_C0B_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_C0B_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_K0_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_K0_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_C1A_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_C1A_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_C1B_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_C1B_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_K1_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_K1_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_X0_MIN -10.0
+#define RTHS_CFG_EMU_SPEC_MR_X0_MAX 10.0
+#define RTHS_CFG_EMU_SPEC_MR_ALPHA_A_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_ALPHA_A_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_ALPHA_B_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_ALPHA_B_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_GAMMA_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_GAMMA_MAX 1e+30
+#define RTHS_CFG_EMU_SPEC_MR_BETA_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_BETA_MAX 1e+30
+#define RTHS_CFG_EMU_SPEC_MR_A_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_MR_A_MAX 1000000000.0
+#define RTHS_CFG_EMU_SPEC_MR_N_MIN 1.0
+#define RTHS_CFG_EMU_SPEC_MR_N_MAX 4.0
+#define RTHS_CFG_EMU_SPEC_MR_ETA_MAX 1000000.0
+#define RTHS_CFG_EMU_SPEC_MR_ETA_GT 0.0
+#define RTHS_CFG_EMU_SPEC_MR_V_MAX_MAX 100.0
+#define RTHS_CFG_EMU_SPEC_MR_V_MAX_GT 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_F0_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_CUREE_F0_GT 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_FI_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_FI_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SPEC_CUREE_DU_MAX 100.0
+#define RTHS_CFG_EMU_SPEC_CUREE_DU_GT 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_K0_MAX 1000000000000000.0
+#define RTHS_CFG_EMU_SPEC_CUREE_K0_GT 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R1_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R1_LT 1.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R2_MIN -1000.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R2_LT 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R3_MAX 1000.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R3_GT 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R4_GT 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_R4_LT 1.0
+#define RTHS_CFG_EMU_SPEC_CUREE_ALPHA_MIN 0.0
+#define RTHS_CFG_EMU_SPEC_CUREE_ALPHA_MAX 1.0
+#define RTHS_CFG_EMU_SPEC_CUREE_BETA_MIN 1.0
+#define RTHS_CFG_EMU_SPEC_CUREE_BETA_MAX 1000.0
+#define RTHS_CFG_EMU_SENSOR_DISP_NOISE_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_DISP_NOISE_MAX 1.0
+#define RTHS_CFG_EMU_SENSOR_FORCE_NOISE_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_FORCE_NOISE_MAX 1000000000.0
+#define RTHS_CFG_EMU_SENSOR_CURRENT_NOISE_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_CURRENT_NOISE_MAX 100.0
+#define RTHS_CFG_EMU_SENSOR_DISP_BITS_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_DISP_BITS_MAX 24.0
+#define RTHS_CFG_EMU_SENSOR_FORCE_BITS_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_FORCE_BITS_MAX 24.0
+#define RTHS_CFG_EMU_SENSOR_CURRENT_BITS_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_CURRENT_BITS_MAX 24.0
+#define RTHS_CFG_EMU_SENSOR_DISP_FULL_SCALE_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_DISP_FULL_SCALE_MAX 100.0
+#define RTHS_CFG_EMU_SENSOR_FORCE_FULL_SCALE_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_FORCE_FULL_SCALE_MAX 1000000000000.0
+#define RTHS_CFG_EMU_SENSOR_CURRENT_FULL_SCALE_MIN 0.0
+#define RTHS_CFG_EMU_SENSOR_CURRENT_FULL_SCALE_MAX 1000.0
+#define RTHS_CFG_EMU_DAQ_FORCE_OFFSET_MIN -1000000000.0
+#define RTHS_CFG_EMU_DAQ_FORCE_OFFSET_MAX 1000000000.0
+#define RTHS_CFG_EMU_DAQ_DISP_OFFSET_MIN -10.0
+#define RTHS_CFG_EMU_DAQ_DISP_OFFSET_MAX 10.0
+#define RTHS_CFG_EMU_FAULT_TICK_MIN 0.0
+#define RTHS_CFG_EMU_FAULT_TICK_MAX 9007199254740992.0
+#define RTHS_CFG_EMU_FAULT_DURATION_MIN 1.0
+#define RTHS_CFG_EMU_FAULT_DURATION_MAX 4294967295.0
+#define RTHS_CFG_EMU_FAULT_ACT_MIN 0.0
+#define RTHS_CFG_EMU_FAULT_VALUE_MIN -1000000000000.0
+#define RTHS_CFG_EMU_FAULT_VALUE_MAX 1000000000000.0
+#define RTHS_CFG_EMU_COUPLED_K_LINK_MAX 10000000000000.0
+#define RTHS_CFG_EMU_COUPLED_K_LINK_GT 0.0
+#define RTHS_CFG_EMU_COUPLED_C_LINK_MIN 0.0
+#define RTHS_CFG_EMU_COUPLED_C_LINK_MAX 1000000000000.0
+#define RTHS_CFG_EMU_COUPLED_M_X_MAX 1000000000.0
+#define RTHS_CFG_EMU_COUPLED_M_X_GT 0.0
+#define RTHS_CFG_EMU_COUPLED_M_Y_MAX 1000000000.0
+#define RTHS_CFG_EMU_COUPLED_M_Y_GT 0.0
+#define RTHS_CFG_EMU_COUPLED_J_Z_MAX 1000000000.0
+#define RTHS_CFG_EMU_COUPLED_J_Z_GT 0.0
+#define RTHS_CFG_EMU_COUPLED_K_X_MIN 0.0
+#define RTHS_CFG_EMU_COUPLED_K_X_MAX 10000000000000.0
+#define RTHS_CFG_EMU_COUPLED_K_Y_MIN 0.0
+#define RTHS_CFG_EMU_COUPLED_K_Y_MAX 10000000000000.0
+#define RTHS_CFG_EMU_COUPLED_K_RZ_MIN 0.0
+#define RTHS_CFG_EMU_COUPLED_K_RZ_MAX 10000000000000.0
+#define RTHS_CFG_EMU_COUPLED_C_X_MIN 0.0
+#define RTHS_CFG_EMU_COUPLED_C_X_MAX 1000000000000.0
+#define RTHS_CFG_EMU_COUPLED_C_Y_MIN 0.0
+#define RTHS_CFG_EMU_COUPLED_C_Y_MAX 1000000000000.0
+#define RTHS_CFG_EMU_COUPLED_C_RZ_MIN 0.0
+#define RTHS_CFG_EMU_COUPLED_C_RZ_MAX 1000000000000.0
 
 /* ---- errors: constant definitions, one per field and check ---- */
 typedef struct {
@@ -580,10 +1137,22 @@ typedef struct {
   rths_cfg_iff iff[RTHS_MAX_ACT];
   uint32_t have_act_io[RTHS_MAX_ACT];
   rths_cfg_act_io act_io[RTHS_MAX_ACT];
+  uint32_t have_act_cal[RTHS_MAX_ACT];
+  rths_cfg_act_cal act_cal[RTHS_MAX_ACT];
   uint32_t have_safety[RTHS_MAX_ACT];
   rths_cfg_safety safety[RTHS_MAX_ACT];
   uint32_t have_safety_global;
   rths_cfg_safety_global safety_global;
+  uint32_t have_lti[RTHS_MAX_ACT];
+  rths_cfg_lti lti[RTHS_MAX_ACT];
+  uint32_t n_lti_stage;
+  rths_cfg_view lti_stage[RTHS_LTI_MAX_STAGE_RECORDS];
+  uint32_t have_setup;
+  rths_cfg_setup setup;
+  uint32_t have_setup_act[RTHS_MAX_ACT];
+  rths_cfg_setup_act setup_act[RTHS_MAX_ACT];
+  uint32_t have_safe_ind;
+  rths_cfg_safe_ind safe_ind;
   uint32_t have_emu_global;
   rths_cfg_emu_global emu_global;
   uint32_t have_emu_act[RTHS_MAX_ACT];
@@ -592,8 +1161,14 @@ typedef struct {
   rths_cfg_emu_spec emu_spec[RTHS_MAX_ACT];
   uint32_t have_emu_sensor[RTHS_MAX_ACT];
   rths_cfg_emu_sensor emu_sensor[RTHS_MAX_ACT];
+  uint32_t have_emu_daq[RTHS_MAX_ACT];
+  rths_cfg_emu_daq emu_daq[RTHS_MAX_ACT];
   uint32_t n_emu_fault;
   rths_cfg_view emu_fault[RTHS_EMU_MAX_FAULTS];
+  uint32_t have_emu_coupled;
+  rths_cfg_emu_coupled emu_coupled;
+  uint32_t have_emu_coupled_act[RTHS_MAX_ACT];
+  rths_cfg_emu_coupled_act emu_coupled_act[RTHS_MAX_ACT];
   /* index (pass 1) */
   rths_cfg_view ix_run;
   rths_cfg_view ix_monitor;
@@ -611,12 +1186,20 @@ typedef struct {
   rths_cfg_view ix_mr[RTHS_MAX_ACT];
   rths_cfg_view ix_iff[RTHS_MAX_ACT];
   rths_cfg_view ix_act_io[RTHS_MAX_ACT];
+  rths_cfg_view ix_act_cal[RTHS_MAX_ACT];
   rths_cfg_view ix_safety[RTHS_MAX_ACT];
   rths_cfg_view ix_safety_global;
+  rths_cfg_view ix_lti[RTHS_MAX_ACT];
+  rths_cfg_view ix_setup;
+  rths_cfg_view ix_setup_act[RTHS_MAX_ACT];
+  rths_cfg_view ix_safe_ind;
   rths_cfg_view ix_emu_global;
   rths_cfg_view ix_emu_act[RTHS_MAX_ACT];
   rths_cfg_view ix_emu_spec[RTHS_MAX_ACT];
   rths_cfg_view ix_emu_sensor[RTHS_MAX_ACT];
+  rths_cfg_view ix_emu_daq[RTHS_MAX_ACT];
+  rths_cfg_view ix_emu_coupled;
+  rths_cfg_view ix_emu_coupled_act[RTHS_MAX_ACT];
   rths_cfg_err err;
 } rths_cfg;
 
@@ -633,6 +1216,7 @@ RTHS_MUST_CHECK rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, ui
 const char *rths_cfg_why(const rths_cfg *c);
 RTHS_MUST_CHECK rths_status rths_cfg_get_load(const rths_cfg *c, uint32_t i, rths_cfg_load *out);
 RTHS_MUST_CHECK rths_status rths_cfg_get_element(const rths_cfg *c, uint32_t i, rths_cfg_element *out);
+RTHS_MUST_CHECK rths_status rths_cfg_get_lti_stage(const rths_cfg *c, uint32_t i, rths_cfg_lti_stage *out);
 RTHS_MUST_CHECK rths_status rths_cfg_get_emu_fault(const rths_cfg *c, uint32_t i, rths_cfg_emu_fault *out);
 
 /* element parameters in the element.h index order (rths_elem_desc.p); returns the count */

@@ -18,6 +18,9 @@
  *   ARMED:       START, DISARM (-> CONFIGURED), HOLD, ABORT
  *   RUNNING:     STOP (-> DONE), HOLD, ABORT
  *   DONE, HOLD, ABORTED: RESET (-> CONFIGURED), LOAD (-> CONFIGURED)
+ * E-stop / interlock (rths_hal_in.interlock set): ARMED, RUNNING and DONE go to HOLD with
+ * the safety reason INTERLOCK; ARM, START, and RESET / LOAD out of HOLD are answered
+ * RTHS_E_EXEC_INTERLOCK while it is set.
  * ARM ramps the actuators from the measured position to the initial command at the
  * configured arm velocity; START is accepted once that ramp has finished.
  */
@@ -92,11 +95,6 @@ const char *rths_exec_stage_why(const rths_exec *x);
 /* comm thread: after a rejected stage, the TOML key of the field (constant, or NULL) and
  * the index of its record (actuator / list position, -1 none). */
 const char *rths_exec_stage_key(const rths_exec *x, int32_t *index);
-
-/* Bytes of the staging scratch (the model description and its configuration-time
- * matrices): static, one per process, shared by both slots of every context; not part of
- * sizeof(rths_exec) (make sizes reports both). */
-size_t rths_exec_stage_scratch_bytes(void);
 
 /* The numerical substructure's description from decoded records (rths_cfg_decode):
  * what staging feeds to rths_model_prepare.  RTHS_E_CAPACITY when the ground motion and

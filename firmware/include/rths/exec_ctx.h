@@ -15,9 +15,12 @@
 #include "rths/iff.h"
 #include "rths/integrator.h"
 #include "rths/limits.h"
+#include "rths/lti.h"
 #include "rths/model.h"
 #include "rths/mr.h"
+#include "rths/safe_ind.h"
 #include "rths/safety.h"
+#include "rths/setup.h"
 #include "rths/shaping.h"
 #include "rths/telemetry.h"
 
@@ -34,11 +37,14 @@ typedef enum {
 
 /* Per-actuator composition. */
 typedef struct {
-  /* delay compensation: fixed (comp) or adaptive (ats) */
-  uint32_t comp_kind;            /* 0 none, 1 FF, 2 MFF, 3 states, 4 inverse, 5 ATS */
+  /* delay compensation: fixed (comp), adaptive (ats) or an LTI controller cascade (lti) */
+  uint32_t comp_kind;            /* 0 none, 1 FF, 2 MFF, 3 states, 4 inverse, 5 ATS, 6 LTI */
   rths_exec_comp_site comp_site;
   rths_ctl_comp comp;
   rths_ctl_ats ats;
+  rths_ctl_lti_casc lti;         /* comp_kind 6: bus [shaped target, measured] -> command, m */
+  uint32_t lti_sat;              /* stages at a saturation limit this tick (telemetry) */
+  int32_t setup_j;               /* coordinate of the experimental setup it drives, -1 none */
   rths_ctl_shape shape;
   rths_ctl_shape shape_raw;      /* shapes the uncompensated targets when a step-rate
                                     compensator feeds `shape` (telemetry: the desired) */
@@ -67,6 +73,22 @@ typedef struct {
   double tau_target;             /* compensator delay the tick slews towards (live gains), s */
 } rths_exec_act;
 
+/* I/O calibration of one actuator (record act_cal; exec_io.c): readings SI = gain x lab +
+ * offset, commands lab = gain x SI + offset; channels disp, force, current / cmd, i_cmd. */
+typedef struct {
+  double in_gain[3], in_offset[3];   /* disp m, force N, current A per lab unit; SI offsets */
+  double out_gain[2], out_offset[2]; /* lab units per m / per A; lab offsets */
+  uint32_t zero_force;               /* measure the force offset at ARM (tare) */
+} rths_exec_cal;
+
+/* Staging scratch (comm thread only): what a configuration is built from and never read
+ * by the tick.  One per context, shared by both slots (only the standby is staged). */
+typedef struct {
+  rths_model_desc desc; /* the numerical substructure from the decoded records */
+  rths_model_mats mats; /* its configuration-time matrices (C_IP: + the hybrid-damper parts;
+                           NEWMARK_MOD: K_IP becomes the experimental tangent K_e0) */
+} rths_exec_stage_scratch;
+
 /* One prepared configuration. */
 typedef struct {
   uint32_t valid;
@@ -89,6 +111,19 @@ typedef struct {
   rths_exec_act act[RTHS_MAX_ACT];
   rths_safe_config safe_cfg;
   uint32_t stale_max;              /* sensor timeout, ticks */
+  /* experimental setup (rths/setup.h): coordinate j = model DOF of actuator setup_act[j] */
+  uint32_t has_setup, n_setup;
+  uint32_t setup_act[RTHS_SETUP_MAX_DOF];
+  rths_ctl_setup setup;            /* its forward kinematics' warm start is RT state */
+  double setup_q[RTHS_SETUP_MAX_DOF];   /* pose from the measured strokes this tick, m / rad */
+  double setup_Q[RTHS_MAX_ACT];    /* J^T f: the force on actuator k's model DOF, N / N m */
+  /* online energy stability indicator (rths/safe_ind.h; its state is x->ind) */
+  uint32_t has_ind;
+  rths_safe_ind_config ind_cfg;
+  double p_diss;                   /* v^T C v of the last integration step, W */
+  uint32_t has_cal;                /* 1: act_cal records: readings / commands are in lab units */
+  rths_exec_cal cal[RTHS_MAX_ACT];
+  uint32_t zero_ticks;             /* ticks the zeroing step averages (0: no zeroing) */
   /* scratch of the step (RT thread only); K_T: the NEWMARK_MOD tangent, refactored only
    * for n <= RTHS_INT_TANGENT_MAX_DOF (rths_int_set_tangent), so held at that size */
   double u1[RTHS_MAX_DOF], v1[RTHS_MAX_DOF], Rnum[RTHS_MAX_DOF], R[RTHS_MAX_DOF],
@@ -114,9 +149,13 @@ typedef struct rths_exec {
   uint32_t gains_kind, gains_act;
   double gains_value;
 
-  /* configuration staging (comm thread only); the configuration-time matrices (model
-   * description, rths_model_mats) are staging scratch outside the context (exec_stage.c) */
+  /* configuration staging (comm thread only): its scratch lives here, so staging is
+   * reentrant per context; the configuration-time matrices are not part of a slot */
   rths_cfg stage;                  /* the decoded records (views into the staged blob) */
+  rths_exec_stage_scratch scratch; /* the model description and its configuration-time
+                                     matrices: one, shared by both slots */
+  rths_ctl_lti_casc_config lti_cfg;            /* an actuator's LTI cascade being staged */
+  rths_ctl_lti lti_scratch[RTHS_LTI_MAX_STAGES]; /* its blocks until accepted */
   const char *stage_why;           /* constant text naming the rejected field, or NULL */
   const char *stage_key;           /* the TOML key it names, or NULL */
   int32_t stage_index;             /* actuator / list index of the record, -1 none */
@@ -130,9 +169,13 @@ typedef struct rths_exec {
   double hold_target[RTHS_MAX_ACT];
   uint32_t ramp_done;
   rths_safe_state safe;
+  rths_safe_ind ind;               /* online stability indicator (configured at ARM) */
   uint64_t worst_tick_ns, last_tick_ns, overruns;
   uint64_t overruns_seen;          /* overruns already passed to the safety filter */
   uint32_t stale_run;              /* consecutive stale periods */
+  uint32_t zero_left;              /* ticks of the zeroing step still to average (ARMED) */
+  double zero_sum[RTHS_MAX_ACT];   /* their sum of the calibrated force, N */
+  double force_zero[RTHS_MAX_ACT]; /* load-cell offset subtracted from the force, N */
   uint32_t fault;                  /* rths_safe_reason of the trip, 0 = none */
   uint64_t fault_tick;
   uint32_t last_error;             /* first step error of the run (rths_status) */

@@ -18,6 +18,14 @@
 #define RTHS_MAX_DOF 256
 #endif
 
+/* @@ RTHS_INT_TANGENT_MAX_DOF: DOFs up to which rths_int_set_tangent (NEWMARK_MOD)
+ * refactors the n x n tangent in the step loop (O(n^3): about 3 n^3 flops, ~30 us at
+ * n = 32; six n x n scratch matrices in the integrator).  Larger models keep the
+ * initial tangent. */
+#ifndef RTHS_INT_TANGENT_MAX_DOF
+#define RTHS_INT_TANGENT_MAX_DOF 32
+#endif
+
 /* @@ RTHS_MAX_ACT: actuators (experimental degrees of freedom) driven per tick. */
 #ifndef RTHS_MAX_ACT
 #define RTHS_MAX_ACT 8
@@ -80,16 +88,16 @@
 #define RTHS_MAX_HIST 8
 #endif
 
-/* @@ RTHS_INT_POOL_MATS: the integrator's per-step matrices, in padded n x n matrices at
- * RTHS_MAX_DOF (one pool per integrator context: per configuration slot, 512 KiB each at
- * 256 DOF).  Each kind takes what it needs at its n: CR, KR-alpha, MKR-alpha and explicit
- * Newmark with a lumped (diagonal) mass need at most 3, so 3 holds every such model up to
- * RTHS_MAX_DOF.  A general (consistent) mass needs up to 6 (KR / MKR) or 4 (explicit),
- * the modified Newmark (NEWMARK_MOD) up to 6: those fit for n <= RTHS_MAX_DOF * sqrt(3 /
- * need), e.g. 181-221 DOFs at 256; raise this for larger ones (rths_int_prepare refuses
- * what does not fit with RTHS_E_CAPACITY). */
+/* @@ RTHS_INT_POOL_MATS: capacity of the integrator's per-step matrices, in padded n x n
+ * matrices at RTHS_MAX_DOF (one pool per integrator context: per configuration slot).
+ * Each kind lays out only what it needs at its n (rths_int_pool_used; the rest of the
+ * pool is never written, so never resident on a zero-page context): CR, KR-alpha,
+ * MKR-alpha and explicit Newmark with a lumped mass at most 3, a consistent mass up to 6
+ * (KR / MKR) or 4 (explicit), the modified Newmark (NEWMARK_MOD) up to 6.  6 holds every
+ * kind up to RTHS_MAX_DOF; lower it only for a build that never runs the larger kinds at
+ * full size (rths_int_prepare refuses what does not fit with RTHS_E_CAPACITY). */
 #ifndef RTHS_INT_POOL_MATS
-#define RTHS_INT_POOL_MATS 3
+#define RTHS_INT_POOL_MATS 6
 #endif
 
 /* @@ RTHS_MAX_ATS_WINDOW: samples in the ATS least-squares window (q = t_l f_s;
@@ -123,14 +131,67 @@
 #define RTHS_BLOB_MAX (8u * 1024u * 1024u)
 #endif
 
+/* @@ RTHS_EMU_MAX_ACT: actuators of one emulated laboratory (hil/emu): = RTHS_MAX_ACT, so
+ * every actuator the firmware drives can be emulated. */
+#ifndef RTHS_EMU_MAX_ACT
+#define RTHS_EMU_MAX_ACT RTHS_MAX_ACT
+#endif
+
 /* @@ RTHS_EMU_MAX_DELAY: samples of the emulator's pure-delay FIFO (1 s at 4096 Hz). */
 #ifndef RTHS_EMU_MAX_DELAY
 #define RTHS_EMU_MAX_DELAY 4096
 #endif
 
-/* @@ RTHS_EMU_MAX_FAULTS: scheduled sensor faults of the emulator. */
+/* @@ RTHS_EMU_MAX_FAULTS: scheduled faults of the emulator (sensor and I/O faults together). */
 #ifndef RTHS_EMU_MAX_FAULTS
 #define RTHS_EMU_MAX_FAULTS 32
+#endif
+
+/* @@ RTHS_LTI_MAX_STATES: states of one discrete LTI controller block (rths/lti.h).
+ * Per-tick cost grows with its square (A x); 16 fits a robust (H-infinity / mu)
+ * controller of a 5th-order plant with weights. */
+#ifndef RTHS_LTI_MAX_STATES
+#define RTHS_LTI_MAX_STATES 16
+#endif
+
+/* @@ RTHS_LTI_MAX_IO: inputs and outputs of one LTI block (e.g. [reference, measured]
+ * of one actuator, or the strokes of a multi-actuator setup). */
+#ifndef RTHS_LTI_MAX_IO
+#define RTHS_LTI_MAX_IO 4
+#endif
+
+/* @@ RTHS_LTI_MAX_STAGES: LTI blocks in one cascade, each between its own A/D and D/A
+ * (the RTHS benchmark's sample controller uses 2: lead G_T, then PI). */
+#ifndef RTHS_LTI_MAX_STAGES
+#define RTHS_LTI_MAX_STAGES 4
+#endif
+
+/* @@ RTHS_LTI_MAX_STAGE_RECORDS: LTI stage records (lti_stage) in one configuration, over
+ * all actuators (each actuator's cascade holds up to RTHS_LTI_MAX_STAGES of them). */
+#ifndef RTHS_LTI_MAX_STAGE_RECORDS
+#define RTHS_LTI_MAX_STAGE_RECORDS 32
+#endif
+
+/* @@ RTHS_SETUP_MAX_DOF: DOFs of one experimental setup (rths/setup.h): planar rigid
+ * body, translation x, y and rotation; as many actuators as controlled DOFs. */
+#ifndef RTHS_SETUP_MAX_DOF
+#define RTHS_SETUP_MAX_DOF 3
+#endif
+
+/* @@ RTHS_SETUP_MAX_NEWTON: Newton iterations of the setup's forward kinematics
+ * (fixed count per tick; quadratic convergence: 4 reach rounding at 10 degrees). */
+#ifndef RTHS_SETUP_MAX_NEWTON
+#define RTHS_SETUP_MAX_NEWTON 16
+#endif
+
+/* @@ RTHS_SAFE_IND_WINDOW: ticks in the sliding window of the online energy stability
+ * indicator (rths/safe_ind.h); 8192 = 2 s at 4096 Hz. */
+#ifndef RTHS_SAFE_IND_WINDOW
+#define RTHS_SAFE_IND_WINDOW 8192
+#endif
+
+#if RTHS_LTI_MAX_STAGE_RECORDS < RTHS_LTI_MAX_STAGES
+#error "RTHS_LTI_MAX_STAGE_RECORDS must hold at least one full cascade"
 #endif
 
 #if (RTHS_TELEM_RING & (RTHS_TELEM_RING - 1)) != 0

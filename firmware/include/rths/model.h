@@ -98,7 +98,8 @@ typedef struct {
  * any number of prepared models (exec stages both configuration slots through one).
  * n x n column-major, leading dimension n; the mass is the description's d->M. */
 typedef struct {
-  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];      /* EOM damping (none / Rayleigh / given), N s/m */
+  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];      /* EOM damping (none / Rayleigh / given), N s/m;
+                                                 built here, then copied to rths_model.C */
   double K_init[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* K_lin + element initial tangents, N/m */
   double K_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];   /* K_init + sum k_est w w^T (modes, Rayleigh), N/m */
   double C_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];   /* C + element initial damping + sum c_est w w^T, N s/m */
@@ -111,6 +112,8 @@ typedef struct {
   int M_diag;                               /* 1 when M is diagonal */
   int K_lin_zero;                           /* 1 when K_lin is all zero (R skips K_lin u) */
   double K_lin[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* linear stiffness, N/m (R = K_lin u + ...) */
+  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];     /* EOM damping, N s/m (= rths_model_mats.C; the
+                                               stability indicator's v^T C v per step) */
   uint32_t damping;
   double zeta, a0, a1;                      /* Rayleigh: a0 1/s, a1 s (0 unless RAYLEIGH) */
   double omega[RTHS_MAX_DOF];               /* natural circular frequencies of (K_IP, M), rad/s,

@@ -56,7 +56,7 @@ rths_status rths_exec_gains(rths_exec *x, uint32_t kind, uint32_t act, const dou
   const rths_exec_act *a = &s->act[act];
   if (kind == RTHS_GAIN_COMP_TAU) {
     if (a->comp_kind < 1 || a->comp_kind > 3) return RTHS_E_CTL_KIND;
-    if (!(values[0] >= 0.0 && values[0] <= 1.0)) return RTHS_E_CTL_PARAM;
+    if (!(values[0] >= RTHS_CFG_COMP_TAU_MIN && values[0] <= RTHS_CFG_COMP_TAU_MAX)) return RTHS_E_CTL_PARAM;
   } else if (kind == RTHS_GAIN_ATS_FREEZE) {
     if (a->comp_kind != 5) return RTHS_E_CTL_KIND;
     if (values[0] != 0.0 && values[0] != 1.0) return RTHS_E_CTL_PARAM;
@@ -117,6 +117,8 @@ static void reset_run(rths_exec *x, rths_exec_slot *s, const rths_hal_in *in) {
     rths_ctl_shape_reset(&a->shape_raw);
     if (a->comp_kind >= 1 && a->comp_kind <= 4) rths_ctl_comp_reset(&a->comp);
     if (a->comp_kind == 5) rths_ctl_ats_reset(&a->ats);
+    if (a->comp_kind == 6) rths_ctl_lti_casc_reset(&a->lti);
+    a->lti_sat = 0;
     if (a->has_iff) rths_ctl_iff_reset(&a->iff);
     if (a->has_mr) rths_ctl_mr_reset(&a->mr);
     a->target = a->desired = a->target_v = a->target_a = a->qd = a->qd_dot = a->f_desired = a->f_num = 0.0;
@@ -124,7 +126,13 @@ static void reset_run(rths_exec *x, rths_exec_slot *s, const rths_hal_in *in) {
     x->cmd_out[k] = in->disp[k];
   }
   if (s->has_model) rths_model_reset(&s->model);
+  if (s->has_setup) rths_ctl_setup_reset(&s->setup);
+  for (uint32_t j = 0; j < RTHS_SETUP_MAX_DOF; ++j) s->setup_q[j] = 0.0;
+  for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) s->setup_Q[k] = 0.0;
+  s->p_diss = 0.0;
   const char *w = NULL;
+  if (s->has_ind && rths_safe_ind_configure(&x->ind, &s->ind_cfg, &w) != RTHS_OK) /* validated */
+    x->last_error = (uint32_t)RTHS_E_SAFE_IND_PARAM;
   if (rths_safe_configure(&x->safe, &s->safe_cfg, &w) != RTHS_OK) /* validated at staging */
     x->last_error = (uint32_t)RTHS_E_SAFE_PARAM;
   x->started = 0;
@@ -138,6 +146,10 @@ rths_status rths_exec_apply_command(rths_exec *x, rths_cmd c, const rths_hal_in 
   const rths_run_state st = x->state;
   const uint32_t act = atomic_load_explicit(&x->active, memory_order_relaxed);
   rths_exec_slot *s = &x->slot[act];
+  /* E-stop / interlock tripped: nothing may drive the actuators, nothing leaves HOLD */
+  if (in->interlock && (c == RTHS_CMD_ARM || c == RTHS_CMD_START ||
+                        (st == RTHS_RUN_HOLD && (c == RTHS_CMD_RESET || c == RTHS_CMD_LOAD))))
+    return RTHS_E_EXEC_INTERLOCK;
   switch (c) {
     case RTHS_CMD_LOAD:
       if (st == RTHS_RUN_ARMED || st == RTHS_RUN_RUNNING) return RTHS_E_EXEC_STATE;
@@ -156,6 +168,7 @@ rths_status rths_exec_apply_command(rths_exec *x, rths_cmd c, const rths_hal_in 
       for (uint32_t k = 0; k < s->n_act; ++k)
         if (!isfinite(in->disp[k])) return RTHS_E_NONFINITE; /* cannot ramp from an unknown position */
       reset_run(x, s, in);
+      rths_exec_zero_start(x, s); /* exec_io.c: the zeroing step first, if configured */
       memcpy(x->hold_target, s->init_cmd, sizeof x->hold_target);
       x->ramp_done = 0;
       x->state = RTHS_RUN_ARMED;

@@ -65,12 +65,6 @@ void rths_la_axpy(uint32_t n, double alpha, const double *x, double *y) {
   for (uint32_t i = 0; i < n; ++i) y[i] += alpha * x[i];
 }
 
-double rths_la_dot(uint32_t n, const double *x, const double *y) {
-  double s = 0.0;
-  for (uint32_t i = 0; i < n; ++i) s += x[i] * y[i];
-  return s;
-}
-
 /* Branch-free: Inf / NaN have an all-ones exponent, and adding one exponent unit to
  * the masked exponent carries into bit 63 exactly then; OR over the vector. */
 int rths_la_all_finite(uint32_t n, const double *x) {

@@ -247,6 +247,7 @@ rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_mod
   m->prepared = 0;
   m->n = n;
   memcpy(m->K_lin, d->K_lin, sizeof(double) * nn);
+  memcpy(m->C, s_C, sizeof(double) * nn);
   m->M_diag = 1;
   m->K_lin_zero = 1;
   for (uint32_t j = 0; j < n; ++j)

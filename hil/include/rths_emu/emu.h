@@ -40,13 +40,13 @@
 #include "rths/limits.h"
 #include "rths/status.h"
 #include "rths_emu/curee.h"
+#include "rths_emu/coupled.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define RTHS_EMU_MAX_ACT RTHS_MAX_ACT   /* actuators per emulator */
-/* RTHS_EMU_MAX_DELAY, RTHS_EMU_MAX_FAULTS: rths/limits.h */
+/* RTHS_EMU_MAX_ACT, RTHS_EMU_MAX_DELAY, RTHS_EMU_MAX_FAULTS: rths/limits.h */
 
 /* ---------------------------------------------------------------- actuator models */
 typedef enum {
@@ -183,7 +183,12 @@ typedef enum {
   RTHS_EMU_FAULT_NAN = 3,          /* reading is NaN */
   RTHS_EMU_FAULT_STUCK = 4,        /* reading frozen at the value of the tick before the
                                     * fault, NOT flagged (a silent failure) */
-  RTHS_EMU_FAULT_SPIKE = 5         /* reading + value for one sample (duration ignored) */
+  RTHS_EMU_FAULT_SPIKE = 5,        /* reading + value for one sample (duration ignored) */
+  /* I/O faults: not the sensors' but the laboratory I/O's; the emulator's readings are
+   * untouched, the I/O backend (hil/include/rths_lab.h) applies them to the exchange of
+   * the affected ticks (act, channel and value are ignored) */
+  RTHS_EMU_FAULT_IO_ERROR = 6,     /* the read of these readings fails (RTHS_E_HAL) */
+  RTHS_EMU_FAULT_INTERLOCK = 7     /* the hardware E-stop / interlock input is tripped */
 } rths_emu_fault_kind;
 
 typedef struct {
@@ -232,6 +237,8 @@ typedef struct {
   rths_emu_act_config act[RTHS_EMU_MAX_ACT];
   int n_faults;    /* 0..RTHS_EMU_MAX_FAULTS */
   rths_emu_fault faults[RTHS_EMU_MAX_FAULTS];
+  rths_emu_coupled_config coupled; /* on = 1: the actuators drive one frame node through a
+                                    * rigid coupler (rths_emu/coupled.h); default off */
 } rths_emu_config;
 
 /* Per-tick readings (end of the tick).  Arrays indexed by actuator. */
@@ -279,6 +286,9 @@ rths_status rths_emu_step(rths_emu *emu, const double *cmd_disp, const double *c
 /* The parameters in use for actuator i (after perturbation draws). */
 rths_status rths_emu_bench_params(const rths_emu *emu, int act, rths_emu_bench_param *p,
                                   rths_emu_msd_param *spec) RTHS_MUST_CHECK;
+/* Coupled plant (cfg.coupled.on): the node's pose q = (ux, uy, rz) and rate at the end
+ * of the last tick.  RTHS_E_RANGE when the emulator has no coupled plant. */
+rths_status rths_emu_coupled_node(const rths_emu *emu, double q[3], double qd[3]) RTHS_MUST_CHECK;
 /* CVODE internal steps taken by actuator i since creation (0 if it has no CVODE). */
 long rths_emu_cvode_steps(const rths_emu *emu, int act);
 /* Work of the emulator's own integrator (Maxwell / MR under displacement control,

@@ -50,6 +50,9 @@ def _is_number(text) -> bool:
 def _cmd_check(a):
     import math
     from .. import stability as st
+    if a.test:                      # the whole configured loop of a test file (MDOF)
+        from .characterize import cmd_check_file
+        return cmd_check_file(a.test)
     sch = st.scheme_from_name(a.scheme, a.rho)
     if a.period is not None:
         m, c, k = st.sdof_from_period(a.period, a.zeta, a.m)
@@ -117,6 +120,18 @@ def _cmd_damper_id(a):
 
 
 def _cmd_report(a):
+    from ..runreport import ReportError, is_run_file, report_run
+    if is_run_file(a.file) and not (a.desired or a.measured or a.force):
+        try:
+            r = report_run(a.file, a.out, pdf=a.pdf)
+        except ReportError as e:
+            print(f"rths report: {e}", file=sys.stderr)
+            return 2
+        for k, v in r["facts"].items():
+            print(f"{k}: {v}")
+        print(f"wrote {r['png']}, {r['html']}" + (f" and {r['pdf']}" if r["pdf"] else "")
+              + f" ({len(r['pngs'])} figures)")
+        return 0
     from ..report import report_from_h5
     r = report_from_h5(a.file, a.out, desired=a.desired, measured=a.measured, force=a.force)
     for k, v in r["indices"].items():
@@ -148,7 +163,11 @@ def register(sub):
     c = sub.add_parser("check", help="stability of the SDOF RTHS loop",
                        description="Poles of the discrete loop (integrator + compensator + actuator delay + "
                                    "experimental spring), margin = 1 - max|z|, critical delay by bisection. "
-                                   "Exit status 4 when unstable.")
+                                   "Exit status 4 when unstable.  With TEST.toml: the whole configured loop "
+                                   "(MDOF numerical substructure and integrator, the actuator model, the "
+                                   "compensator or LTI controller; exit 1 when a part is not modelled).")
+    c.add_argument("test", nargs="?", help="TEST.toml: check the whole configured loop (MDOF numerical "
+                                           "substructure, integrator, actuator model, compensator) instead")
     c.add_argument("--scheme", default="cr", help="cr, kr-alpha, mkr-alpha, newmark-explicit (default cr)")
     c.add_argument("--rho", type=float, default=1.0, help="rho_inf for KR-/MKR-alpha (default 1)")
     c.add_argument("--m", type=_q("kg"), default=1.0, help="mass (\"1000 kg\"; a number is kg; default 1)")
@@ -194,11 +213,17 @@ def register(sub):
     overwrite_opt(d)
     d.set_defaults(func=_cmd_damper_id)
 
-    r = sub.add_parser("report", help="one-page summary of a run file",
-                       description="Read /channels/<name> datasets of an HDF5 run file and write a PNG + HTML summary.")
+    r = sub.add_parser("report", help="report of a run file (PNG, one self-contained HTML, optional PDF)",
+                       description="Report of an rths run file: test name, final state, samples lost, "
+                                   "software version, sensor noise, tick timing, and figures in engineering "
+                                   "units (desired vs measured, tracking error and its FFT, synchronization "
+                                   "subspace, hysteresis per actuator, ATS estimates, story drifts, tick "
+                                   "duration histogram).  Other HDF5 files (or --desired/--measured/--force): "
+                                   "the one-page summary of /channels/<name> datasets.")
     r.add_argument("file")
     r.add_argument("--out", help="output folder (default: beside the file)")
     r.add_argument("--desired", help="desired-displacement channel name")
     r.add_argument("--measured", help="measured-displacement channel name")
     r.add_argument("--force", help="force channel name")
+    r.add_argument("--pdf", action="store_true", help="also write report.pdf (rths run files)")
     r.set_defaults(func=_cmd_report)
