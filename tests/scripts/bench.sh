@@ -27,6 +27,10 @@ for b in build/bench/bench_*; do
   echo "bench: $b" >&2
   { echo; "$b"; } >> "$tmp" 2>>/dev/stderr || echo "(benchmark $b failed: exit $?)" >> "$tmp"
 done
+# memory: sizeof(rths_exec) by part at the default capacities (firmware/target/sizes.c)
+echo "bench: memory (make sizes)" >&2
+{ echo; echo "## Memory (make sizes)"; echo; echo '```';
+  make --no-print-directory -s sizes 2>&1; echo '```'; } >> "$tmp"
 # the integrator at a 512-DOF capacity (a separate build: every buffer follows limits.h)
 echo "bench: 512-capacity build" >&2
 if make --no-print-directory -s -j2 BUILD=build/dof512 EXTRA_CFLAGS=-DRTHS_MAX_DOF=512 \
