@@ -45,7 +45,9 @@ int main(void) {
   row(6, "matrix pool (RTHS_INT_POOL_MATS padded matrices)", pool);
   row(6, "state vectors, envelopes", integ - pool);
   row(4, "actuators (ATS windows, compensators, controllers)", act);
-  row(4, "the rest (K_T at RTHS_INT_TANGENT_MAX_DOF, step vectors)", slot - model - integ - act);
+  row(4, "FE step (rths_exec_fe; see FE parts)", MEMBER(rths_exec_slot, fe_step));
+  row(4, "the rest (K_T at RTHS_INT_TANGENT_MAX_DOF, step vectors)",
+      slot - model - integ - act - MEMBER(rths_exec_slot, fe_step));
   row(2, "staging scratch (one, shared by both slots)", MEMBER(rths_exec, scratch));
   row(4, "model description (M, K_lin, C, samples, elements)", MEMBER(rths_exec_stage_scratch, desc));
   row(4, "configuration-time matrices (C, K_init, K_IP, C_IP)", MEMBER(rths_exec_stage_scratch, mats));
@@ -54,7 +56,13 @@ int main(void) {
   row(2, "mailbox, status, safety state, LTI staging, the rest",
       sizeof(rths_exec) - sizeof(rths_telem_ring) - 2 * slot - MEMBER(rths_exec, stage) -
           MEMBER(rths_exec, scratch) - MEMBER(rths_exec, ind));
-  printf("FE parts: none in this build (the FE frame path is not linked)\n");
+  printf("FE parts (the FE frame path, exec_fe_hook.c):\n");
+  row(2, "in each slot: rths_exec_fe (step vectors at RTHS_SP_MAX_N)", MEMBER(rths_exec_slot, fe_step));
+  row(2, "outside the context (file static in exec_fe_hook.c):", 2 * sizeof(rths_fe_model) +
+                                                               2 * sizeof(rths_int_sp) + sizeof(rths_fe_desc));
+  row(4, "FE models (2, one per slot)", 2 * sizeof(rths_fe_model));
+  row(4, "sparse integrators (2, one per slot)", 2 * sizeof(rths_int_sp));
+  row(4, "FE description (staging)", sizeof(rths_fe_desc));
   printf("outside the context (library configuration-time scratch, static, one per process):\n");
   row(2, "integrator preparation (work matrices + pool being built)", rths_int_scratch_bytes());
 #if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \

@@ -62,7 +62,7 @@ def test_zeroing_removes_the_load_cell_offset():
     assert abs(z[k] - 500.0) < 0.3, z[k]
     assert (z[k:] == z[k]).all() and (z[:k] == 0).all()     # measured once, at ARM, logged
     assert (zeroed["state"][:k + 1] != RUNNING).all()       # before START
-    assert (ref["act0.force_zero"] == 0).all() and (biased["act0.force_zero"] == 0).all()
+    assert "act0.force_zero" not in ref and "act0.force_zero" not in biased  # no calibration: not sent
     n = min(len(running(ref, "mon0")), len(running(zeroed, "mon0")))
     d_biased = np.max(np.abs(running(biased, "mon0")[:n] - running(ref, "mon0")[:n]))
     d_zeroed = np.max(np.abs(running(zeroed, "mon0")[:n] - running(ref, "mon0")[:n]))
