@@ -67,8 +67,8 @@ int main(void) {
   row(2, "integrator preparation (work matrices + pool being built)", rths_int_scratch_bytes());
 #if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
     RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512
-  printf("before issue 17 item 4 (main 3dec489, 83 channels): sizeof(rths_exec) = 26786880 "
-         "bytes (25.55 MiB), 8960128 per slot\n");
+  printf("before issue 17 item 4 (main 771738f): sizeof(rths_exec) = 28310144 bytes (27.00 "
+         "MiB), 9484672 per slot\n");
 #endif
   return 0;
 }

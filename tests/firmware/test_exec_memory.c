@@ -16,10 +16,11 @@
 static rths_exec X, Y;
 static uint8_t g_blob[2][4u << 20];
 
-/* main before this work (3dec489) at the default capacities (256 DOF, 8 actuators, ring
- * 8192 x 82 channels): 26 786 880 bytes (25.55 MiB), 8 960 128 per slot. */
-#define BEFORE_EXEC_BYTES 26786880u
-#define BEFORE_SLOT_BYTES 8960128u
+/* main before this work (771738f, with the FE frame path) at the default capacities (256
+ * DOF, 8 actuators, ring 8192 x 82 channels): 28 310 144 bytes (27.00 MiB), 9 484 672 per
+ * slot (3dec489, before the FE path: 26 786 880 and 8 960 128). */
+#define BEFORE_EXEC_BYTES 28310144u
+#define BEFORE_SLOT_BYTES 9484672u
 
 static void test_budget(void **st) {
   (void)st;
