@@ -1,15 +1,74 @@
 /* sizes.c -- prints the compile-time capacities and the static size of the firmware
- * context (make sizes; make test prints it too). */
+ * context by part (make sizes; make test prints it too): what a configuration slot holds
+ * for the tick, the telemetry ring, and -- outside the context, once per process -- the
+ * configuration-time scratch of staging and of the integrator's preparation. */
+#include <stddef.h>
 #include <stdio.h>
+
 #include "rths/exec.h"
+
+#define MEMBER(T, f) sizeof(((T *)0)->f)
+
+static void row(int indent, const char *what, size_t bytes) {
+  printf("  %*s%-*s %12zu B %9.3f MiB\n", indent, "", 58 - indent, what, bytes,
+         (double)bytes / (1024.0 * 1024.0));
+}
+
 int main(void) {
   printf("firmware limits: MAX_DOF=%d MAX_ACT=%d MAX_ELEM=%d MAX_LOAD_SAMPLES=%d "
-         "MAX_ATS_WINDOW=%d TELEM_RING=%d x %d channels\n",
+         "MAX_ATS_WINDOW=%d TELEM_RING=%d x %d channels INT_POOL_MATS=%d "
+         "INT_TANGENT_MAX_DOF=%d\n",
          RTHS_MAX_DOF, RTHS_MAX_ACT, RTHS_MAX_ELEM, RTHS_MAX_LOAD_SAMPLES, RTHS_MAX_ATS_WINDOW,
-         RTHS_TELEM_RING, RTHS_TELEM_CHANNELS);
+         RTHS_TELEM_RING, RTHS_TELEM_CHANNELS, RTHS_INT_POOL_MATS, RTHS_INT_TANGENT_MAX_DOF);
   printf("firmware context: sizeof(rths_exec) = %zu bytes (%.2f MiB), of which telemetry ring "
          "%zu bytes, one configuration slot %zu bytes\n",
          sizeof(rths_exec), (double)sizeof(rths_exec) / (1024.0 * 1024.0), sizeof(rths_telem_ring),
          sizeof(rths_exec_slot));
+  const size_t slot = sizeof(rths_exec_slot), model = MEMBER(rths_exec_slot, model),
+               integ = MEMBER(rths_exec_slot, integ), act = MEMBER(rths_exec_slot, act);
+  const size_t m_klin = MEMBER(rths_model, K_lin), m_samp = MEMBER(rths_model, samples),
+               m_elem = MEMBER(rths_model, elem) + MEMBER(rths_model, committed) +
+                        MEMBER(rths_model, trial);
+  const size_t pool = MEMBER(rths_integrator, pool);
+  printf("by part (the run state: what the tick reads; dense path):\n");
+  row(0, "sizeof(rths_exec)", sizeof(rths_exec));
+  row(2, "telemetry ring (RTHS_TELEM_RING samples)", sizeof(rths_telem_ring));
+  row(2, "configuration slots (2, active + standby)", 2 * slot);
+  row(4, "dense model run state (per slot)", model);
+  row(6, "K_lin (n x n at RTHS_MAX_DOF)", m_klin);
+  row(6, "load samples (RTHS_MAX_LOAD_SAMPLES)", m_samp);
+  row(6, "elements, committed + trial states", m_elem);
+  row(6, "C (n x n: the stability indicator's v^T C v)", MEMBER(rths_model, C));
+  row(6, "loads, omega, M iota, the rest",
+      model - m_klin - m_samp - m_elem - MEMBER(rths_model, C));
+  row(4, "dense integrator (per slot)", integ);
+  row(6, "matrix pool (RTHS_INT_POOL_MATS padded matrices)", pool);
+  row(6, "state vectors, envelopes", integ - pool);
+  row(4, "actuators (ATS windows, compensators, controllers)", act);
+  row(4, "FE step (rths_exec_fe; see FE parts)", MEMBER(rths_exec_slot, fe_step));
+  row(4, "the rest (K_T at RTHS_INT_TANGENT_MAX_DOF, step vectors)",
+      slot - model - integ - act - MEMBER(rths_exec_slot, fe_step));
+  row(2, "staging scratch (one, shared by both slots)", MEMBER(rths_exec, scratch));
+  row(4, "model description (M, K_lin, C, samples, elements)", MEMBER(rths_exec_stage_scratch, desc));
+  row(4, "configuration-time matrices (C, K_init, K_IP, C_IP)", MEMBER(rths_exec_stage_scratch, mats));
+  row(2, "decoded records (rths_cfg, views into the blob)", MEMBER(rths_exec, stage));
+  row(2, "online stability indicator window", MEMBER(rths_exec, ind));
+  row(2, "mailbox, status, safety state, LTI staging, the rest",
+      sizeof(rths_exec) - sizeof(rths_telem_ring) - 2 * slot - MEMBER(rths_exec, stage) -
+          MEMBER(rths_exec, scratch) - MEMBER(rths_exec, ind));
+  printf("FE parts (the FE frame path, exec_fe_hook.c):\n");
+  row(2, "in each slot: rths_exec_fe (step vectors at RTHS_SP_MAX_N)", MEMBER(rths_exec_slot, fe_step));
+  row(2, "outside the context (file static in exec_fe_hook.c):", 2 * sizeof(rths_fe_model) +
+                                                               2 * sizeof(rths_int_sp) + sizeof(rths_fe_desc));
+  row(4, "FE models (2, one per slot)", 2 * sizeof(rths_fe_model));
+  row(4, "sparse integrators (2, one per slot)", 2 * sizeof(rths_int_sp));
+  row(4, "FE description (staging)", sizeof(rths_fe_desc));
+  printf("outside the context (library configuration-time scratch, static, one per process):\n");
+  row(2, "integrator preparation (work matrices + pool being built)", rths_int_scratch_bytes());
+#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
+    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512
+  printf("before issue 17 item 4 (main 771738f): sizeof(rths_exec) = 28310144 bytes (27.00 "
+         "MiB), 9484672 per slot\n");
+#endif
   return 0;
 }

@@ -2,6 +2,7 @@
  * clock, with the emulated laboratory (rths_lab.h) as its I/O backend: exactly the loop
  * rths-target runs, one period per call.
  * Deterministic: no clocks, no threads; the emulator's PRNG is seeded from the blob. */
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -13,6 +14,7 @@
 
 struct rths_sil {
   rths_exec exec;          /* the firmware context, exactly as on the target */
+  void *raw;               /* the allocation (calloc) this struct is aligned in */
   rths_loop loop;          /* the real-time loop, exactly as on the target (no clock) */
   rths_lab *lab;
   const rths_emu_meas *meas; /* the lab's latest readings (truth channels) */
@@ -41,15 +43,18 @@ static int run_cmd(rths_sil *s, rths_cmd c, rths_status *code);
 
 rths_sil *rths_sil_create(const uint8_t *blob, uint32_t len, const char **err, int *code) {
   static const char *k_nomem = "out of memory";
-  /* the firmware context is 64-byte aligned (telemetry ring): calloc is not enough */
-  const size_t sz = (sizeof(rths_sil) + 63u) & ~(size_t)63u;
-  rths_sil *s = aligned_alloc(64, sz);
-  if (s) memset(s, 0, sz);
-  if (!s) {
+  /* The firmware context is 64-byte aligned (telemetry ring): aligned inside a calloc
+   * block.  calloc hands out fresh zero pages for a block this size (mmap) without
+   * writing them, and rths_exec_init_zeroed does not write them either: a run touches
+   * only the memory its configuration uses, not the context's capacity. */
+  void *raw = calloc(1, sizeof(rths_sil) + 64u);
+  if (!raw) {
     if (err) *err = k_nomem;
     return NULL;
   }
-  rths_status st = rths_exec_init(&s->exec);
+  rths_sil *s = (rths_sil *)(((uintptr_t)raw + 63u) & ~(uintptr_t)63u);
+  s->raw = raw;
+  rths_status st = rths_exec_init_zeroed(&s->exec);
   if (st == RTHS_OK) st = rths_exec_stage_blob(&s->exec, blob, len);
   const char *what = NULL;
   if (st == RTHS_OK) st = rths_lab_create(&s->lab, blob, len, &what);
@@ -81,7 +86,7 @@ rths_sil *rths_sil_create(const uint8_t *blob, uint32_t len, const char **err, i
 void rths_sil_destroy(rths_sil *s) {
   if (!s) return;
   rths_lab_destroy(s->lab);
-  free(s);
+  free(s->raw);
 }
 
 /* Post a command and run one period: the tick answers it. */

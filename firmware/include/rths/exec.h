@@ -27,6 +27,7 @@
 #ifndef RTHS_EXEC_H
 #define RTHS_EXEC_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include "rths/hal.h"
 #include "rths/limits.h"
@@ -79,6 +80,11 @@ typedef struct {
 #include "rths/exec_ctx.h"
 
 RTHS_MUST_CHECK rths_status rths_exec_init(rths_exec *x);
+
+/* rths_exec_init for a context whose bytes are all zero already (static storage, or
+ * calloc): the same, without writing the whole context, so that only the memory the
+ * staged configurations use is ever touched (resident), not the capacity. */
+RTHS_MUST_CHECK rths_status rths_exec_init_zeroed(rths_exec *x);
 
 /* comm thread: decode + validate + prepare into the standby slot.  Rejected: the
  * standby slot is marked empty, the active configuration is untouched. */

@@ -82,6 +82,14 @@ typedef struct {
   uint32_t zero_force;               /* measure the force offset at ARM (tare) */
 } rths_exec_cal;
 
+/* Staging scratch (comm thread only): what a configuration is built from and never read
+ * by the tick.  One per context, shared by both slots (only the standby is staged). */
+typedef struct {
+  rths_model_desc desc; /* the numerical substructure from the decoded records */
+  rths_model_mats mats; /* its configuration-time matrices (C_IP: + the hybrid-damper parts;
+                           NEWMARK_MOD: K_IP becomes the experimental tangent K_e0) */
+} rths_exec_stage_scratch;
+
 /* One prepared configuration. */
 typedef struct {
   uint32_t valid;
@@ -120,9 +128,11 @@ typedef struct {
   uint32_t has_cal;                /* 1: act_cal records: readings / commands are in lab units */
   rths_exec_cal cal[RTHS_MAX_ACT];
   uint32_t zero_ticks;             /* ticks the zeroing step averages (0: no zeroing) */
-  /* scratch of the step (RT thread only) */
+  /* scratch of the step (RT thread only); K_T: the NEWMARK_MOD tangent, refactored only
+   * for n <= RTHS_INT_TANGENT_MAX_DOF (rths_int_set_tangent), so held at that size */
   double u1[RTHS_MAX_DOF], v1[RTHS_MAX_DOF], Rnum[RTHS_MAX_DOF], R[RTHS_MAX_DOF],
-      Rexp[RTHS_MAX_DOF], F[RTHS_MAX_DOF], d_act[RTHS_MAX_ACT], K_T[RTHS_MAX_DOF * RTHS_MAX_DOF];
+      Rexp[RTHS_MAX_DOF], F[RTHS_MAX_DOF], d_act[RTHS_MAX_ACT],
+      K_T[RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF];
 } rths_exec_slot;
 
 typedef struct rths_exec {
@@ -143,15 +153,16 @@ typedef struct rths_exec {
   uint32_t gains_kind, gains_act;
   double gains_value;
 
-  /* configuration staging (comm thread only) */
+  /* configuration staging (comm thread only): its scratch lives here, so staging is
+   * reentrant per context; the configuration-time matrices are not part of a slot */
   rths_cfg stage;                  /* the decoded records (views into the staged blob) */
-  rths_model_desc desc;            /* model description built from them, validated by prepare */
+  rths_exec_stage_scratch scratch; /* the model description and its configuration-time
+                                     matrices: one, shared by both slots */
   rths_ctl_lti_casc_config lti_cfg;            /* an actuator's LTI cascade being staged */
   rths_ctl_lti lti_scratch[RTHS_LTI_MAX_STAGES]; /* its blocks until accepted */
   const char *stage_why;           /* constant text naming the rejected field, or NULL */
   const char *stage_key;           /* the TOML key it names, or NULL */
   int32_t stage_index;             /* actuator / list index of the record, -1 none */
-  double C_ip[RTHS_MAX_DOF * RTHS_MAX_DOF];
 
   /* RT state (tick only) */
   rths_run_state state;

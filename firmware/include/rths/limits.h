@@ -88,6 +88,18 @@
 #define RTHS_MAX_HIST 8
 #endif
 
+/* @@ RTHS_INT_POOL_MATS: capacity of the integrator's per-step matrices, in padded n x n
+ * matrices at RTHS_MAX_DOF (one pool per integrator context: per configuration slot).
+ * Each kind lays out only what it needs at its n (rths_int_pool_used; the rest of the
+ * pool is never written, so never resident on a zero-page context): CR, KR-alpha,
+ * MKR-alpha and explicit Newmark with a lumped mass at most 3, a consistent mass up to 6
+ * (KR / MKR) or 4 (explicit), the modified Newmark (NEWMARK_MOD) up to 6.  6 holds every
+ * kind up to RTHS_MAX_DOF; lower it only for a build that never runs the larger kinds at
+ * full size (rths_int_prepare refuses what does not fit with RTHS_E_CAPACITY). */
+#ifndef RTHS_INT_POOL_MATS
+#define RTHS_INT_POOL_MATS 6
+#endif
+
 /* @@ RTHS_MAX_ATS_WINDOW: samples in the ATS least-squares window (q = t_l f_s;
  * 1 s at 4096 Hz). */
 #ifndef RTHS_MAX_ATS_WINDOW

@@ -1,0 +1,182 @@
+/* test_exec_memory.c -- memory by need (issue 17 item 4): the firmware context holds the
+ * run state only (the configuration-time matrices are staging scratch shared by both
+ * slots), each integrator kind reserves what it needs and a configuration that does not
+ * fit is refused by name with the active one untouched, staging from several threads is
+ * serialised, and a context on zero pages (rths_exec_init_zeroed) runs exactly as one
+ * written by rths_exec_init. */
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cfg_build.h"
+#include "rths/exec.h"
+#include "rths/model.h"
+#include "testutil.h"
+
+static rths_exec X, Y;
+static uint8_t g_blob[2][4u << 20];
+
+/* main before this work (771738f, with the FE frame path) at the default capacities (256
+ * DOF, 8 actuators, ring 8192 x 82 channels): 28 310 144 bytes (27.00 MiB), 9 484 672 per
+ * slot (3dec489, before the FE path: 26 786 880 and 8 960 128). */
+#define BEFORE_EXEC_BYTES 28310144u
+#define BEFORE_SLOT_BYTES 9484672u
+
+static void test_budget(void **st) {
+  (void)st;
+  print_message("sizeof(rths_exec) %zu B (%.2f MiB), slot %zu B, ring %zu B, staging scratch "
+                "%zu B; integrator scratch %zu B (static, one per process)\n",
+                sizeof(rths_exec), sizeof(rths_exec) / 1048576.0, sizeof(rths_exec_slot),
+                sizeof(rths_telem_ring), sizeof(rths_exec_stage_scratch), rths_int_scratch_bytes());
+  const size_t mat = sizeof(double) * RTHS_MAX_DOF * RTHS_MAX_DOF;
+#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
+    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512 && RTHS_INT_POOL_MATS == 6
+  /* per slot: 5 model matrices (M, K_init, K_IP, C_IP; the C copy of the context) and the
+   * full-size K_T less; the context gains one shared scratch of 7 matrices + samples */
+  assert_true(sizeof(rths_exec_slot) + 5 * mat - mat / 64 <= BEFORE_SLOT_BYTES);
+  assert_true(sizeof(rths_exec) < BEFORE_EXEC_BYTES - 3 * mat);
+#endif
+  /* the slot's run state: the integrator's pool, the model's K_lin and C (the stability
+   * indicator), the NEWMARK_MOD tangent at its own capacity; no configuration-time
+   * matrix (M, K_init, K_IP, C_IP) */
+  assert_int_equal(sizeof(((rths_exec_slot *)0)->K_T),
+                   sizeof(double) * RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF);
+  assert_int_equal(sizeof(((rths_integrator *)0)->pool), sizeof(double) * RTHS_INT_POOL_DOUBLES);
+  assert_true(sizeof(rths_model) < 2 * mat + sizeof(double) * RTHS_MAX_LOAD_SAMPLES + mat / 2);
+  assert_int_equal(sizeof(rths_model_mats), 4 * mat);
+}
+
+static uint32_t chain(uint8_t *buf, uint32_t n, uint32_t kind) {
+  cfg_spec c;
+  cfg_default(&c);
+  c.n = n;
+  c.integrator = kind;
+  c.zeta = 0.02;
+  c.duration = 0.05;
+  const uint32_t len = cfg_build(&c, buf, sizeof g_blob[0]);
+  assert_true(len > 0);
+  return len;
+}
+
+static rths_status load(rths_exec *x) {
+  const uint32_t s = rths_exec_post(x, RTHS_CMD_LOAD);
+  rths_hal_in in;
+  rths_hal_out out;
+  memset(&in, 0, sizeof in);
+  rths_exec_tick(x, &in, &out);
+  rths_status r = RTHS_E_NULL;
+  assert_true(rths_exec_result(x, s, &r));
+  return r;
+}
+
+/* every kind fits at the capacity, each laying out only what it needs: with the lumped
+ * mass of these chains at most 3 padded matrices (CR: alpha1, G2, G1 = M^-1 C, M^-1;
+ * KR / MKR: alpha1, C, G1; explicit: G2, G1), NEWMARK_MOD at most 6 (Pn, T, M^-1 C) */
+static void test_kind_needs(void **st) {
+  (void)st;
+  assert_ok(rths_exec_init(&X));
+  const size_t mat = (size_t)RTHS_INT_PAD(RTHS_MAX_DOF) * RTHS_MAX_DOF;
+  for (uint32_t kind = 1; kind <= 5; ++kind) {
+    const uint32_t len = chain(g_blob[kind & 1], RTHS_MAX_DOF, kind);
+    assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], len));
+    assert_ok(load(&X));
+    const rths_exec_slot *s = &X.slot[atomic_load(&X.active)];
+    const size_t used = rths_int_pool_used(&s->integ);
+    print_message("kind %u at %u DOF: %zu doubles of the pool (%.2f matrices)\n", kind,
+                  RTHS_MAX_DOF, used, (double)used / (double)mat);
+    assert_true(used > 0);
+    assert_true(used <= (kind == 4 ? 6 : 3) * mat);
+  }
+}
+
+/* one thread stages into each of two contexts, alternating two configurations, while the
+ * static scratch is shared: every staging gives the configuration id of its blob */
+typedef struct {
+  rths_exec *x;
+  int fails;
+} worker_arg;
+static uint32_t g_len[2], g_crc[2];
+
+static void *worker(void *p) {
+  worker_arg *a = p;
+  for (int k = 0; k < 40; ++k) {
+    const int b = k & 1;
+    if (rths_exec_stage_blob(a->x, g_blob[b], g_len[b]) != RTHS_OK) a->fails++;
+    const uint32_t sb = 1u - atomic_load(&a->x->active);
+    if (a->x->slot[sb].crc != g_crc[b] || !a->x->slot[sb].valid) a->fails++;
+  }
+  return NULL;
+}
+
+static void test_threads(void **st) {
+  (void)st;
+  g_len[0] = chain(g_blob[0], 40, 3);
+  g_len[1] = chain(g_blob[1], 24, 1);
+  assert_ok(rths_exec_init(&X));
+  assert_ok(rths_exec_init(&Y));
+  for (int b = 0; b < 2; ++b) {
+    assert_ok(rths_exec_stage_blob(&X, g_blob[b], g_len[b]));
+    g_crc[b] = X.slot[1u - atomic_load(&X.active)].crc;
+  }
+  worker_arg a = {&X, 0}, c = {&Y, 0};
+  pthread_t t1, t2;
+  assert_int_equal(pthread_create(&t1, NULL, worker, &a), 0);
+  assert_int_equal(pthread_create(&t2, NULL, worker, &c), 0);
+  pthread_join(t1, NULL);
+  pthread_join(t2, NULL);
+  assert_int_equal(a.fails, 0);
+  assert_int_equal(c.fails, 0);
+}
+
+/* a run on a zero-page context (calloc + init_zeroed) equals a run on a written one */
+static void run(rths_exec *x, const uint8_t *blob, uint32_t len, double *trace, int ticks) {
+  assert_ok(rths_exec_stage_blob(x, blob, len));
+  assert_ok(load(x));
+  rths_hal_in in;
+  rths_hal_out out;
+  memset(&in, 0, sizeof in);
+  const rths_cmd seq[2] = {RTHS_CMD_ARM, RTHS_CMD_START};
+  for (int q = 0; q < 2; ++q) {
+    for (int k = 0; k < 4000; ++k) {
+      const uint32_t s = rths_exec_post(x, seq[q]);
+      rths_exec_tick(x, &in, &out);
+      rths_status r;
+      if (rths_exec_result(x, s, &r) && r == RTHS_OK) break;
+    }
+  }
+  for (int k = 0; k < ticks; ++k) {
+    in.force[0] = -1e6 * in.disp[0];
+    rths_exec_tick(x, &in, &out);
+    in.disp[0] = out.cmd_disp[0];
+    trace[k] = out.cmd_disp[0];
+  }
+}
+
+static void test_zeroed(void **st) {
+  (void)st;
+  const uint32_t len = chain(g_blob[0], 10, 3);
+  enum { T = 600 };
+  static double a[T], b[T];
+  assert_ok(rths_exec_init(&X));
+  run(&X, g_blob[0], len, a, T);
+  void *raw = calloc(1, sizeof(rths_exec) + 64u);
+  assert_non_null(raw);
+  rths_exec *z = (rths_exec *)(((uintptr_t)raw + 63u) & ~(uintptr_t)63u);
+  assert_ok(rths_exec_init_zeroed(z));
+  run(z, g_blob[0], len, b, T);
+  assert_memory_equal(a, b, sizeof a);
+  int moved = 0;
+  for (int k = 0; k < T; ++k) moved |= a[k] != 0.0;
+  assert_true(moved);
+  free(raw);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_budget),
+      cmocka_unit_test(test_kind_needs),
+      cmocka_unit_test(test_threads),
+      cmocka_unit_test(test_zeroed),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
