@@ -55,22 +55,57 @@ def peak_errors(x_c, x_m):
 
 def tracking_delay(x_t, x_m, dt: float, max_lag: int = 49) -> float:
     """Benchmark J1 (ALGORITHMS.md 9.1): the lag in [0, max_lag] samples maximising
-    corr(x_m(k + lag), x_t(k)), returned in s (J1 in ms is 1000 x this)."""
+    corr(x_m(k + lag), x_t(k)), returned in s (J1 in ms is 1000 x this).
+
+    The correlations of all lags come from one matrix product and prefix sums (of the
+    signals less their means); the best few lags are then recomputed exactly as
+    `_corr_at` (two passes, the reference) and the first lag with the largest exact
+    correlation wins, so the result is that of the lag-by-lag loop."""
     x_t, x_m = _pair(x_t, x_m)
     n = x_t.size
     if n <= max_lag + 2:
         raise ValueError("signal shorter than the lag window")
+    L = max_lag
+    xm = x_m - x_m.mean()
+    xt = x_t - x_t.mean()
+    lags = np.arange(L + 1)
+    m = (n - lags).astype(float)
+    cm = np.concatenate(([0.0], np.cumsum(xm)))
+    cm2 = np.concatenate(([0.0], np.cumsum(xm * xm)))
+    ct = np.concatenate(([0.0], np.cumsum(xt)))
+    ct2 = np.concatenate(([0.0], np.cumsum(xt * xt)))
+    sa, saa = cm[n] - cm[lags], cm2[n] - cm2[lags]       # a = xm[lag:]
+    sb, sbb = ct[n - lags], ct2[n - lags]                # b = xt[:n - lag]
+    w = np.lib.stride_tricks.sliding_window_view(xm, n - L)   # row lag: xm[lag:lag + n - L]
+    sab = w @ xt[:n - L]
+    if L:
+        j = np.arange(L)
+        idx = n - L + j[None, :] + lags[:, None]             # the tail k = n - L + j < n - lag
+        ok = idx < n
+        tail = np.where(ok, xm[np.minimum(idx, n - 1)], 0.0) * xt[n - L + j][None, :]
+        sab = sab + tail.sum(1)
+    va, vb = saa - sa * sa / m, sbb - sb * sb / m
+    den = np.sqrt(np.maximum(va * vb, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(den > 0, (sab - sa * sb / m) / den, -np.inf)
+    cand = sorted(int(k) for k in np.argsort(-r, kind="stable")[:3])
     best, best_lag = -np.inf, 0
-    for lag in range(max_lag + 1):
-        a = x_m[lag:]
-        b = x_t[:n - lag]
-        a = a - a.mean()
-        b = b - b.mean()
-        den = np.sqrt(np.dot(a, a) * np.dot(b, b))
-        r = np.dot(a, b) / den if den > 0 else -np.inf
-        if r > best:
-            best, best_lag = r, lag
+    for lag in cand:
+        rr = _corr_at(x_t, x_m, lag)
+        if rr > best:
+            best, best_lag = rr, lag
     return best_lag * dt
+
+
+def _corr_at(x_t, x_m, lag: int) -> float:
+    """Correlation of x_m(k + lag) with x_t(k), two passes (the reference of J1)."""
+    n = x_t.size
+    a = x_m[lag:]
+    b = x_t[:n - lag]
+    a = a - a.mean()
+    b = b - b.mean()
+    den = np.sqrt(np.dot(a, a) * np.dot(b, b))
+    return np.dot(a, b) / den if den > 0 else -np.inf
 
 
 def _nstd_pct(x, ref):

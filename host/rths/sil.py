@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes as C
 import os
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -77,6 +78,35 @@ def library():
     return _lib
 
 
+_NCH = None
+_NAMES = None
+_LOCAL = threading.local()   # the sample buffers of each thread (ctypes releases the GIL)
+
+
+def _nch() -> int:
+    global _NCH
+    if _NCH is None:
+        _NCH = int(library().rths_sil_channels())
+    return _NCH
+
+
+def _names():
+    global _NAMES
+    if _NAMES is None:
+        _NAMES = channels.names()
+    return _NAMES
+
+
+def _buffers(max_samples: int, nch: int):
+    """The run's sample buffers, kept for the next run of this process (a sweep worker
+    runs case after case; one set per thread): allocated (and their pages faulted in) once, grown when a run
+    needs more.  run_blob copies the used columns out, so reuse is safe."""
+    buf = getattr(_LOCAL, "buf", None)
+    if buf is None or buf[0].shape[0] < max_samples or buf[0].shape[1] != nch:
+        buf = _LOCAL.buf = (np.empty((max_samples, nch)), np.empty((max_samples, len(TRUTH))))
+    return buf[0][:max_samples], buf[1][:max_samples]
+
+
 def firmware_check(blob: bytes) -> str | None:
     """None when the firmware's and the emulator's configuration code accept `blob`, else
     their message (naming the TOML key).  Without a built library: None (the schema's
@@ -110,9 +140,8 @@ def run_blob(blob: bytes, max_seconds: float | None = None, tail_ticks: int = 0,
         # buffer early: the runner never writes past max_samples)
         secs = max_seconds if max_seconds is not None else (duration_hint or 600.0) + 10.0
         max_samples = int(secs * rate) + tail_ticks + 16
-        nch = int(lib.rths_sil_channels())
-        chan = np.empty((max_samples, nch))
-        truth = np.empty((max_samples, len(TRUTH)))
+        nch = _nch()
+        chan, truth = _buffers(max_samples, nch)
         state = C.c_int(0)
         sub = (C.c_uint16 * nch)()
         nsub = lib.rths_sil_channel_subset(h, sub, nch)
@@ -126,7 +155,7 @@ def run_blob(blob: bytes, max_seconds: float | None = None, tail_ticks: int = 0,
         lib.rths_sil_io(h, C.byref(io))
     finally:
         lib.rths_sil_destroy(h)
-    names = channels.names()
+    names = _names()
     out = {names[k]: chan[:n, k].copy() for k in index}
     for k, name in enumerate(TRUTH):
         if name.split(".")[1] + ".disp" in out:  # truth of the configured actuators only

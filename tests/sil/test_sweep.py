@@ -83,7 +83,9 @@ def trace(tmp):
 
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
-    """A dask scheduler and a dask worker (2 processes, 1 thread each, with nanny) on loopback."""
+    """A real distributed cluster on loopback, as a lab runs one on several machines: a
+    `dask scheduler` process and two `dask worker` processes (each a nanny and one worker
+    process with one thread), started separately and talking TCP on 127.0.0.1 only."""
     d = tmp_path_factory.mktemp("dask")
     sf = d / "scheduler.json"
     env = dict(os.environ, PYTHONPATH=str(ROOT / "host"), RTHS_GM_DIR=str(GM_DIR))
@@ -94,14 +96,17 @@ def cluster(tmp_path_factory):
     t0 = time.time()
     while not sf.exists() and time.time() - t0 < 30:
         time.sleep(0.05)
-    procs.append(subprocess.Popen([str(bindir / "dask"), "worker", "--scheduler-file", str(sf),
-                                   "--nworkers", "2", "--nthreads", "1", "--host", "127.0.0.1",
-                                   "--no-dashboard"], env=env, cwd=d,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
     addr = json.loads(sf.read_text())["address"]
+    assert addr.startswith("tcp://127.0.0.1:"), addr
+    for k in range(2):
+        procs.append(subprocess.Popen([str(bindir / "dask"), "worker", addr, "--nthreads", "1",
+                                       "--host", "127.0.0.1", "--no-dashboard", "--name", f"w{k}"],
+                                      env=env, cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                      start_new_session=True))
     from distributed import Client
     with Client(addr, timeout="30s") as c:
-        c.wait_for_workers(2, timeout=30)
+        c.wait_for_workers(2, timeout=60)
+        assert all(w.startswith("tcp://127.0.0.1:") for w in c.scheduler_info()["workers"])
     yield addr
     for p in reversed(procs):      # each started in its own session: its group is ours
         os.killpg(p.pid, signal.SIGKILL)
@@ -181,15 +186,19 @@ def test_resume_recomputes_nothing(local20, cluster, tmp_path):
 
 
 def test_remote_scheduler_survives_a_killed_worker(cluster, tmp_path):
-    """A worker process killed mid-case: Dask reruns the case elsewhere, no row is lost."""
-    sw = S.load_sweep(write_sweep(tmp_path, dur="4 s"), out=tmp_path / "out")
-    box = {}
-    th = threading.Thread(target=lambda: box.update(r=S.run_sweep(
-        sw, scheduler=cluster, progress=False, plots=False, trace_dir=str(tmp_path))))
-    th.start()
+    """`rths sweep --scheduler tcp://127.0.0.1:PORT` on the two-worker cluster; a worker
+    process is killed (SIGKILL) mid-case: Dask reruns its task on the other worker (the
+    nanny restarts the killed one), every case's row is there exactly once and equals the
+    serial run of that case in this process."""
+    p = write_sweep(tmp_path, dur="4 s")
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "host"), RTHS_GM_DIR=str(GM_DIR))
+    drv = subprocess.Popen([sys.executable, "-m", "rths.cli", "sweep", str(p), "--scheduler", cluster,
+                            "--quiet", "--no-plots", "--out", str(out), "--trace", str(tmp_path)], env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     killed = None
     t0 = time.time()
-    while killed is None and th.is_alive() and time.time() - t0 < 60:
+    while killed is None and drv.poll() is None and time.time() - t0 < 60:
         tr = trace(tmp_path)
         ended = sum(1 for t in tr if t[0] == "end")
         open_ = {}
@@ -203,20 +212,24 @@ def test_remote_scheduler_survives_a_killed_worker(cluster, tmp_path):
             os.kill(int(pid), signal.SIGKILL)
             killed = (pid, cid)
         time.sleep(0.003)
-    th.join(90)
+    log, _ = drv.communicate(timeout=120)
     assert killed is not None, "no case was running to kill"
-    r = box["r"]
-    ids = r.table.column("case_id").to_pylist()
-    assert len(ids) == 20 and len(set(ids)) == 20 == r.n_run
+    assert drv.returncode == 0, log
+    assert "20 cases run, 0 already done" in log and "DONE 20" in log, log
+    import pyarrow.parquet as pq
+    tbl = pq.read_table(out / "results.parquet")
+    ids = tbl.column("case_id").to_pylist()
+    assert len(ids) == 20 and len(set(ids)) == 20           # every case exactly once
     starts = [t[1] for t in trace(tmp_path) if t[0] == "start"]
-    assert starts.count(killed[1]) >= 2          # the lost case was run again
-    assert set(r.table.column("final_state").to_pylist()) == {"DONE"}
-    row = r.table.column("worker").to_pylist()[ids.index(killed[1])]
-    assert row.split(":")[1] != killed[0]        # ... by another process
-    # the rerun case has the figures of a run in this process
-    c = next(c for c in sw.cases if c.id == killed[1])
-    ref = S.run_case(sw.base_data, str(sw.base_path), c.ops)
-    same({k: v for k, v in ref.items() if k not in VOLATILE}, rows_of(r.table)[c.id])
+    assert starts.count(killed[1]) >= 2                      # the lost case was run again
+    row = tbl.column("worker").to_pylist()[ids.index(killed[1])]
+    assert row.split(":")[1] != killed[0]                    # ... by another process
+    # every row equals the case run serially here, each compiled whole (no plan)
+    sw = S.load_sweep(p, out=tmp_path / "serial")
+    got = rows_of(tbl)
+    assert set(got) == {c.id for c in sw.cases}
+    for ref in S.run_serial(sw):
+        same({k: v for k, v in ref.items() if k not in VOLATILE}, got[ref["case_id"]])
 
 
 BAD = [
@@ -412,3 +425,87 @@ def test_figures_use_the_uncompensated_desired_displacement(tmp_path):
     assert abs(none["J1"] - 1000 * 7 * DT) <= TOL_J1_MS        # 6 ms + 1 tick -> 7 ticks
     assert abs(ff["J1"] - 1000 * DT) <= TOL_J1_MS              # only the measurement tick left
     assert ff["rms"] < 0.3 * none["rms"]                       # ~ dt / (tau + dt) = 0.14 to first order
+
+
+def test_plan_patches_equal_whole_compiles(tmp_path):
+    """The base is compiled once; a case's blob from the plan (patches of its axis values,
+    the generated validator, the encoder reusing the base's record bytes) is byte for byte
+    the blob of the case compiled whole, for every case; the run figures agree too."""
+    from rths.sweep import plan as P
+    sw = S.load_sweep(write_sweep(tmp_path), out=tmp_path / "o")
+    pl = S.build_plan(sw, proof=sw.validated)
+    assert not pl.full and pl.proven == len(sw.cases) == 20, pl.reason
+    for c in sw.cases:
+        blob, info = P.case_config(pl, c.axis_ops)
+        desc, whole = S.case_blob(sw.base_data, sw.base_path, c.ops)
+        assert blob == whole
+        assert (info.duration, info.n_sub, info.monitor) == (desc.duration, desc.n_sub, desc.monitor)
+        assert info.actuators[0] == {k: desc.actuators[0][k] for k in ("dof_i", "dof_j", "disp_scale")}
+    items = [(c.id, c.axis_ops, c.ops) for c in sw.cases[:3]]
+    got = S.run_cases(P.pack(pl), "t", items, sw.base_data, str(sw.base_path))
+    for c, fig in zip(sw.cases[:3], got):
+        same({k: v for k, v in S.run_case(sw.base_data, str(sw.base_path), c.ops).items() if k not in VOLATILE},
+             {k: v for k, v in fig.items() if k not in VOLATILE})
+    # a value the firmware's checks refuse, patched in: the generated validator names the key
+    vk = P.value_key(sw.cases[0].axis_ops[1])
+    pl.patches[1][vk] = {("emu_act", 0): ("set", {"tau": 10.0})}   # 10 s > RTHS_EMU_MAX_DELAY ticks
+    from rths.schema import ConfigError
+    with pytest.raises(ConfigError) as e:
+        P.case_config(pl, sw.cases[0].axis_ops)
+    assert "emulator.actuator[0].delay" in str(e.value)
+
+
+def test_plan_falls_back_when_axes_share_a_field(tmp_path):
+    """A ground-motion file axis and a pga axis both set ground.scale (pga / the record's
+    peak): the cases are compiled whole, and the sweep says so."""
+    p = tmp_path / "g.toml"
+    p.write_text(f"""
+[sweep]
+base = "{BASE}"
+[set]
+"test.duration" = "1 s"
+[[axis]]
+kind = "ground_motion"
+files = ["{GM_DIR / 'elCentro.AT2'}", "{GM_DIR / 'RSN6_IMPVALL.I_I-ELC180.AT2'}"]
+[[axis]]
+kind = "pga"
+values = ["0.1 g", "0.2 g"]
+[[axis]]
+kind = "delay"
+linspace = ["0 ms", "4 ms", 3]
+""")
+    sw = S.load_sweep(p, out=tmp_path / "o")
+    assert [c.params["delay"] for c in sw.cases[:3]] == [0.0, pytest.approx(0.002), pytest.approx(0.004)]
+    pl = S.build_plan(sw, proof=sw.validated)
+    assert pl.full and "ground_motion and pga change the same configuration field" in pl.reason
+    r = S.run_sweep(sw, n_workers=1, progress=False, plots=False)
+    assert r.plan.full and r.n_run == len(sw.cases) == 12
+    assert set(r.table.column("final_state").to_pylist()) == {"DONE"}
+
+
+def test_random_quantities_keep_their_units(tmp_path):
+    """Random draws of a quantity (uniform = ["0 ms", "8 ms"]) are written back with the SI
+    unit (schema 2 refuses bare numbers there) and patched like grid values."""
+    p = tmp_path / "r.toml"
+    p.write_text(f"""
+[sweep]
+base = "{BASE}"
+mode = "random"
+n = 5
+seed = 2
+[set]
+"ground_motion.file" = "{GM_DIR / 'elCentro.AT2'}"
+"test.duration" = "1 s"
+[[axis]]
+kind = "delay"
+uniform = ["0 ms", "8 ms"]
+""")
+    sw = S.load_sweep(p, out=tmp_path / "o")
+    for c in sw.cases:
+        assert 0 <= c.params["delay"] <= 0.008
+        desc, _ = S.case_blob(sw.base_data, sw.base_path, c.ops)
+        assert desc.emulator["actuator"][0]["delay"] == f"{c.params['delay']!r} s"
+    pl = S.build_plan(sw, proof=sw.validated)
+    assert not pl.full and pl.proven == 5
+    from rths.sweep.execute import BATCH_MAX
+    assert S.batch_size(5, 2) == 1 and S.batch_size(1000, 2) == BATCH_MAX

@@ -21,7 +21,7 @@ def _cmd_sweep(a):
     print(f"running on {where}; results in {sw.out}")
     try:
         r = S.run_sweep(sw, scheduler=a.scheduler, n_workers=a.workers, progress=not a.quiet,
-                        restart=a.restart, plots=not a.no_plots)
+                        restart=a.restart, plots=not a.no_plots, trace_dir=a.trace)
     except S.SweepError as e:
         print(f"rths sweep: {e}", file=sys.stderr)
         return 2
@@ -29,6 +29,8 @@ def _cmd_sweep(a):
     states = {}
     for s in t["final_state"]:
         states[s] = states.get(s, 0) + 1
+    if r.plan is not None:
+        print(f"cases: {'compiled whole (' + r.plan.reason + ')' if r.plan.full else 'base compiled once, values patched'}")
     print(f"{r.n_run} cases run, {r.n_skipped} already done, {r.wall_s:.1f} s; "
           f"final states: {', '.join(f'{k} {v}' for k, v in sorted(states.items()))}; "
           f"stable {sum(bool(x) for x in t['stable'])}/{len(t['stable'])}")
@@ -55,5 +57,9 @@ def register(subparsers):
     s.add_argument("--list", action="store_true", help="list the cases (id, parameters) and exit")
     s.add_argument("--no-plots", action="store_true", help="skip the summary PNGs")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--trace", metavar="DIR",
+                   help="append 'start|end CASE_ID PID' per case execution to DIR/trace.log "
+                        "(which worker process ran what, reruns after a lost worker); DIR must be "
+                        "reachable by the workers")
     s.set_defaults(func=_cmd_sweep)
     return s

@@ -74,8 +74,9 @@ found in parts/ (rows whose final_state is ERROR, a Python exception, are retrie
 # cases), .figures (key figures of one case), .execute (Dask execution, results table),
 # .plots (summary plots).  The names below are the public API.
 from ..overrides import OverrideError, apply_overrides, case_id, get_path, parse_path  # noqa: F401
-from .execute import (SweepResult, read_results, run_case, run_serial, run_sweep,  # noqa: F401
-                      schema)
+from .execute import (SweepResult, batch_size, read_results, run_case, run_cases,  # noqa: F401
+                      run_serial, run_sweep, schema)
+from .plan import Plan, build as build_plan  # noqa: F401
 from .figures import FIGURES, N_MON, RUNNING, key_figures  # noqa: F401
 from .plots import summary_plots  # noqa: F401
 from .spec import (AXIS_KINDS, STRING_KINDS, VALIDATE_ALL, Axis, Case, Sweep,  # noqa: F401

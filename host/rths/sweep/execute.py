@@ -10,15 +10,48 @@ from pathlib import Path
 
 from ..progress import bar_for
 from .figures import FIGURES, _blank_figures, key_figures
+from .plan import build as build_plan, pack
 from .plots import summary_plots
+from ..schema import ConfigError as ConfigErrorT
 from .spec import Sweep, SweepError, case_blob
 
 
 def run_case(base_data: dict, base_path: str, ops, case: str = "", trace_dir: str | None = None) -> dict:
-    """Run one case (in a worker process): overrides -> parse -> blob -> SIL -> key figures.
+    """Run one case compiled whole (in a worker process): overrides -> parse -> blob -> SIL
+    -> key figures.  The reference path of the plan (run_cases) and its fallback.
 
     A configuration the SIL runner rejects gives final_state REJECTED, any other Python
     exception ERROR (with the message in 'error'); a dying process is Dask's to retry."""
+    def prepare():
+        return case_blob(base_data, Path(base_path), ops)
+    return _run_one(prepare, case, trace_dir)
+
+
+def run_cases(packed_plan: bytes, token: str, items, base_data: dict, base_path: str,
+              trace_dir: str | None = None) -> list:
+    """One Dask task: several cases in this worker process.  items: (case id, axis ops,
+    ops) per case.  With a patching plan (rths.sweep.plan) a case is the base records
+    with its axis values' patches, validated and encoded; without one (Plan.full) it is
+    compiled whole like run_case.  Returns the key figures of every case, in order."""
+    from . import plan as P
+    pl = P.cached(token, packed_plan)
+    out = []
+    for cid, axis_ops, ops in items:
+        if pl.full:
+            def prepare(ops=ops):
+                return case_blob(base_data, Path(base_path), ops)
+        else:
+            def prepare(axis_ops=axis_ops):
+                try:
+                    blob, info = P.case_config(pl, axis_ops)
+                except ConfigErrorT as e:   # what the whole compile says: TestFileError
+                    raise SweepError(f"case: {e}") from None
+                return info, blob
+        out.append(_run_one(prepare, cid, trace_dir))
+    return out
+
+
+def _run_one(prepare, case: str, trace_dir) -> dict:
     import socket
     from .. import sil
     _tune_malloc()
@@ -26,7 +59,7 @@ def run_case(base_data: dict, base_path: str, ops, case: str = "", trace_dir: st
     _trace(trace_dir, "start", case)
     fig = _blank_figures()
     try:
-        desc, blob = case_blob(base_data, Path(base_path), ops)
+        desc, blob = prepare()
         t1 = time.perf_counter()
         try:
             out = sil.run_blob(blob, duration_hint=desc.duration + 60.0)
@@ -142,16 +175,18 @@ class SweepResult:
     n_skipped: int           # cases found finished (resume)
     wall_s: float
     plots: list
+    plan: object = None      # the rths.sweep.plan.Plan the cases ran with (None: nothing to run)
 
 
 def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = None,
               progress: bool = True, restart: bool = False, plots: bool = True,
-              trace_dir: str | None = None, client=None) -> SweepResult:
+              trace_dir: str | None = None, client=None, plan=None) -> SweepResult:
     """Run every unfinished case of `sw` on Dask and write the table.
 
     scheduler: address of a running Dask scheduler ("tcp://host:8786"); default: a
     LocalCluster of n_workers (default: this machine's cores) processes, 1 thread each.
-    client: an existing distributed.Client (overrides scheduler)."""
+    client: an existing distributed.Client (overrides scheduler).  plan: a
+    rths.sweep.plan.Plan (default: built here, proven on the validated cases)."""
     import shutil
     t0 = time.perf_counter()
     if restart and sw.out.exists():
@@ -167,7 +202,9 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
                 done.add(cid)
     todo = [c for c in sw.cases if c.id not in done]
     n_run = 0
+    pl = None
     if todo:
+        pl = plan if plan is not None else build_plan(sw, proof=sw.validated)
         from distributed import Client, LocalCluster, as_completed
         cluster = own = None
         if client is None:
@@ -181,25 +218,34 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
         try:
             bar = bar_for(len(sw.cases), initial=len(sw.cases) - len(todo), unit="case",
                           enabled=progress)
-            # the base dict goes inline with every task (a few kB): scattered data would die
-            # with the worker holding it, an inline argument is resent with the retried task
-            futs = {}
+            # the plan (a few kB to a few MB) goes inline with every task as bytes, pickled
+            # once here and unpickled once per worker process: scattered data would die
+            # with the worker holding it, an inline argument is resent with a retried task
+            packed = pack(pl)
             token = os.urandom(4).hex()  # fresh keys: never attach to a dead driver's tasks
-            for c in todo:
-                f = client.submit(run_case, sw.base_data, str(sw.base_path), c.ops, c.id, trace_dir,
-                                  key=f"rths-case-{c.id}-{token}", pure=False)
-                futs[f.key] = (c, f)
+            nw = max(1, len(client.scheduler_info().get("workers", {})) or 1)
+            per = batch_size(len(todo), nw)
+            futs = {}
+            for k in range(0, len(todo), per):
+                chunk = todo[k:k + per]
+                items = [(c.id, c.axis_ops, c.ops) for c in chunk]
+                f = client.submit(run_cases, packed, token, items, sw.base_data, str(sw.base_path),
+                                  trace_dir, key=f"rths-cases-{chunk[0].id}-{len(chunk)}-{token}",
+                                  pure=False)
+                futs[f.key] = (chunk, f)
             for batch in as_completed([f for _, f in futs.values()]).batches():
                 rows = []
                 for fut in batch:
-                    c = futs[fut.key][0]
+                    chunk = futs[fut.key][0]
                     try:
-                        fig = fut.result()
-                    except Exception as e:   # e.g. KilledWorker: the case crashed its workers
+                        figs = fut.result()
+                    except Exception as e:   # e.g. KilledWorker: the cases crashed their workers
                         fig = _blank_figures()
                         fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
-                    rows.append({"case_id": c.id, "case_index": c.index, **c.params, **fig})
-                _write_part(sw, rows)
+                        figs = [dict(fig) for _ in chunk]
+                    rows += [{"case_id": c.id, "case_index": c.index, **c.params, **fig}
+                             for c, fig in zip(chunk, figs)]
+                _write_part(sw, rows)        # one Parquet write per batch of finished tasks
                 n_run += len(rows)
                 bar.update(len(rows))
             bar.close()
@@ -214,12 +260,23 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
         tmp = sw.out / ".results.parquet.tmp"
         pq.write_table(table, tmp)
         os.replace(tmp, sw.out / "results.parquet")
-    pl = summary_plots(sw, table) if plots and table is not None else []
+    figs = summary_plots(sw, table) if plots and table is not None else []
     return SweepResult(out=sw.out, table=table, n_cases=len(sw.cases), n_run=n_run,
-                       n_skipped=len(sw.cases) - len(todo), wall_s=time.perf_counter() - t0, plots=pl)
+                       n_skipped=len(sw.cases) - len(todo), wall_s=time.perf_counter() - t0, plots=figs,
+                       plan=pl)
+
+
+BATCH_MAX = 16     # cases per Dask task at most
+
+
+def batch_size(n_cases: int, n_workers: int) -> int:
+    """Cases per task: about 4 tasks per worker (a lost worker costs little, the last
+    tasks balance), at most BATCH_MAX."""
+    return max(1, min(BATCH_MAX, -(-n_cases // (4 * max(1, n_workers)))))
 
 
 def run_serial(sw: Sweep, trace_dir=None):
-    """Every case one by one in this process (reference for the Dask path): list of rows."""
+    """Every case one by one in this process, each compiled whole (the reference for the
+    plan and the Dask path): list of rows."""
     return [{"case_id": c.id, "case_index": c.index, **c.params,
              **run_case(sw.base_data, str(sw.base_path), c.ops, c.id, trace_dir)} for c in sw.cases]

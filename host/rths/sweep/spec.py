@@ -29,7 +29,7 @@ class Axis:
     name: str
     kind: str
     values: list                    # grid values or random choices (raw, as written)
-    dist: tuple | None = None       # random: ("uniform"|"loguniform"|"normal", lo, hi) in SI
+    dist: tuple | None = None       # random: ("uniform"|"loguniform"|"normal", lo, hi, SI unit | None)
     spec: dict = field(default_factory=dict)
 
 
@@ -39,6 +39,7 @@ class Case:
     id: str
     params: dict                    # column -> value (SI number, string)
     ops: list                       # override ops (constant [set] first)
+    axis_ops: list = field(default_factory=list)  # the ops of each axis value (rths.sweep.plan)
 
 
 @dataclass
@@ -53,6 +54,8 @@ class Sweep:
     cases: list
     out: Path
     raw: dict = field(default_factory=dict)
+    const_ops: list = field(default_factory=list)   # the [set] overrides (every case)
+    validated: dict = field(default_factory=dict)   # case id -> blob of a whole compile
 
     @property
     def param_names(self):
@@ -94,6 +97,25 @@ def _si(v, kind: str):
         except (UnitError, Exception):
             return v
     return str(v)
+
+
+def _si_unit(v, kind: str) -> str | None:
+    """The SI unit (as a unit expression) of a quantity string, None for numbers and
+    dimensionless values: values computed from the endpoints (linspace, random draws)
+    are written back as quantities, since schema 2 refuses bare numbers for them."""
+    from ..units import UnitError, parse
+    if not isinstance(v, str):
+        return None
+    try:
+        dims = parse(v, accel=(kind == "pga")).dims
+    except (UnitError, ValueError):
+        return None
+    parts = [sym if e == 1 else f"{sym}**{e:g}" for sym, e in zip(("m", "kg", "s", "A"), dims) if e]
+    return "*".join(parts) or None
+
+
+def _as_quantities(xs, unit):
+    return [float(x) for x in xs] if unit is None else [f"{float(x)!r} {unit}" for x in xs]
 
 
 def _num(v, kind: str, where: str) -> float:
@@ -177,7 +199,7 @@ def _axis(spec, i: int, mode: str, sweep_dir: Path, base_data: dict) -> Axis:
             if not isinstance(v, list) or len(v) != 3 or isinstance(v[2], bool) or not isinstance(v[2], int) or v[2] < 1:
                 raise SweepError(f"{where}.linspace = {v!r}: expected [lo, hi, n] with n >= 1")
             lo, hi = _num(v[0], kind, f"{where}.linspace[0]"), _num(v[1], kind, f"{where}.linspace[1]")
-            values = [float(x) for x in np.linspace(lo, hi, v[2])]
+            values = _as_quantities(np.linspace(lo, hi, v[2]), _si_unit(v[0], kind) or _si_unit(v[1], kind))
         else:
             if mode != "random":
                 raise SweepError(f"{where}.{g}: distributions need mode = \"random\" (grid: values or linspace)")
@@ -187,7 +209,7 @@ def _axis(spec, i: int, mode: str, sweep_dir: Path, base_data: dict) -> Axis:
             if g == "normal" and b < 0 or g != "normal" and not a < b or g == "loguniform" and a <= 0:
                 raise SweepError(f"{where}.{g} = {v!r}: expected "
                                  f"{'sd >= 0' if g == 'normal' else ('0 < lo < hi' if g == 'loguniform' else 'lo < hi')}")
-            dist = (g, a, b)
+            dist = (g, a, b, _si_unit(v[0], kind) or _si_unit(v[1], kind))
     if kind in ("est_m", "est_c", "est_k", "period", "amplitude_error", "rho_inf", "delay",
                 "pga", "scale") and values is not None:
         for j, x in enumerate(values):
@@ -341,32 +363,36 @@ def _sweep_from_dict(raw: dict, path: Path, out, validate: bool) -> Sweep:
                 idx = rng.integers(0, len(a.values), n)
                 cols.append([a.values[j] for j in idx])
             else:
-                g, lo, hi = a.dist
+                g, lo, hi, unit = a.dist
                 x = (rng.uniform(lo, hi, n) if g == "uniform" else
                      np.exp(rng.uniform(math.log(lo), math.log(hi), n)) if g == "loguniform" else
                      rng.normal(lo, hi, n))
-                cols.append([float(v) for v in x])
+                cols.append(_as_quantities(x, unit))
         combos = list(zip(*cols))
     cases, seen = [], {}
     for i, combo in enumerate(combos):
         ops = list(const)
         params = {}
+        parts = []
         for a, v in zip(axes, combo):
-            ops += _axis_ops(a, v, base_data)
+            parts.append(_axis_ops(a, v, base_data))
+            ops += parts[-1]
             params[a.name] = Path(v).name if a.kind == "ground_motion" else _si(v, a.kind)
         cid = case_id(ops)
         if cid in seen:
             continue                          # the same overrides twice (e.g. a repeated value)
         seen[cid] = i
-        cases.append(Case(index=len(cases), id=cid, params=params, ops=ops))
+        cases.append(Case(index=len(cases), id=cid, params=params, ops=ops, axis_ops=parts))
     outp = Path(out) if out is not None else (d / s["out"] if "out" in s else d / f"{path.stem}.results")
     sw = Sweep(path=path, name=s.get("name", path.stem), base_path=base_path, base_data=base_data,
                base_sha=hashlib.sha256(base_text).hexdigest(), mode=mode, axes=axes, cases=cases,
-               out=outp.resolve(), raw=raw)
+               out=outp.resolve(), raw=raw, const_ops=const)
     _check_param_types(sw)
     if validate:
         for c in _validation_set(sw):
-            case_blob(sw.base_data, sw.base_path, c.ops, where=f"case {c.index} ({_params_str(c.params)})")
+            _, blob = case_blob(sw.base_data, sw.base_path, c.ops,
+                                where=f"case {c.index} ({_params_str(c.params)})")
+            sw.validated[c.id] = blob
     return sw
 
 
