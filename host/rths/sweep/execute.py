@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,6 +50,13 @@ def run_cases(packed_plan: bytes, token: str, items, base_data: dict, base_path:
                 return info, blob
         out.append(_run_one(prepare, cid, trace_dir))
     return out
+
+
+def _task(packed_plan: bytes, token: str, packed_cases: bytes, trace_dir) -> list:
+    """The Dask task: run_cases with its cases pickled into one bytes argument (Dask then
+    need not walk thousands of nested override values looking for task keys)."""
+    items, base_data, base_path = pickle.loads(packed_cases)
+    return run_cases(packed_plan, token, items, base_data, base_path, trace_dir)
 
 
 def _run_one(prepare, case: str, trace_dir) -> dict:
@@ -186,7 +194,7 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
     scheduler: address of a running Dask scheduler ("tcp://host:8786"); default: a
     LocalCluster of n_workers (default: this machine's cores) processes, 1 thread each.
     client: an existing distributed.Client (overrides scheduler).  plan: a
-    rths.sweep.plan.Plan (default: built here, proven on the validated cases)."""
+    rths.sweep.plan.Plan (default: the one load_sweep built, else built here)."""
     import shutil
     t0 = time.perf_counter()
     if restart and sw.out.exists():
@@ -204,7 +212,7 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
     n_run = 0
     pl = None
     if todo:
-        pl = plan if plan is not None else build_plan(sw, proof=sw.validated)
+        pl = plan or sw.plan or build_plan(sw, proof=sw.validated)
         from distributed import Client, LocalCluster, as_completed
         cluster = own = None
         if client is None:
@@ -229,8 +237,8 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
             for k in range(0, len(todo), per):
                 chunk = todo[k:k + per]
                 items = [(c.id, c.axis_ops, c.ops) for c in chunk]
-                f = client.submit(run_cases, packed, token, items, sw.base_data, str(sw.base_path),
-                                  trace_dir, key=f"rths-cases-{chunk[0].id}-{len(chunk)}-{token}",
+                cases = pickle.dumps((items, sw.base_data, str(sw.base_path)), protocol=pickle.HIGHEST_PROTOCOL)
+                f = client.submit(_task, packed, token, cases, trace_dir, key=f"rths-cases-{chunk[0].id}-{len(chunk)}-{token}",
                                   pure=False)
                 futs[f.key] = (chunk, f)
             for batch in as_completed([f for _, f in futs.values()]).batches():

@@ -56,6 +56,7 @@ class Sweep:
     raw: dict = field(default_factory=dict)
     const_ops: list = field(default_factory=list)   # the [set] overrides (every case)
     validated: dict = field(default_factory=dict)   # case id -> blob of a whole compile
+    plan: object = None                             # rths.sweep.plan.Plan (load_sweep validate=True)
 
     @property
     def param_names(self):
@@ -393,6 +394,8 @@ def _sweep_from_dict(raw: dict, path: Path, out, validate: bool) -> Sweep:
             _, blob = case_blob(sw.base_data, sw.base_path, c.ops,
                                 where=f"case {c.index} ({_params_str(c.params)})")
             sw.validated[c.id] = blob
+        from .plan import build
+        sw.plan = build(sw, proof=sw.validated)
     return sw
 
 
