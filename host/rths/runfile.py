@@ -63,13 +63,38 @@ TRUTH_UNITS = {"disp": ("m", "emulator truth: noise-free displacement"),
 REPO = Path(__file__).resolve().parents[2]
 
 
-def git_describe() -> str:
+_GIT = {}
+
+
+def prefetch_git_describe() -> None:
+    """Start `git describe` in the background (a command calls this before its run, so
+    the answer is there when the run file is written)."""
+    if "proc" in _GIT or "value" in _GIT:
+        return
     try:
-        r = subprocess.run(["git", "-C", str(REPO), "describe", "--always", "--dirty", "--tags"],
-                           capture_output=True, text=True, timeout=5)
-        return r.stdout.strip() if r.returncode == 0 else ""
-    except (OSError, subprocess.SubprocessError):
-        return ""
+        _GIT["proc"] = subprocess.Popen(["git", "-C", str(REPO), "describe", "--always", "--dirty", "--tags"],
+                                        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    except OSError:
+        _GIT["value"] = ""
+
+
+def git_describe() -> str:
+    """`git describe --always --dirty --tags` of the package's checkout ("" outside git),
+    asked once per process."""
+    if "value" in _GIT:
+        return _GIT["value"]
+    prefetch_git_describe()
+    p = _GIT.pop("proc", None)
+    v = ""
+    if p is not None:
+        try:
+            out, _ = p.communicate(timeout=5)
+            v = out.strip() if p.returncode == 0 else ""
+        except (OSError, subprocess.SubprocessError):
+            p.kill()
+            p.wait()
+    _GIT["value"] = v
+    return v
 
 
 def _units() -> dict:

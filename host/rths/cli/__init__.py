@@ -41,17 +41,49 @@ Python traceback reaches the user (`rths --debug COMMAND ...` prints it).
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 
 from .. import __version__
-from . import analysis, characterize, keys, run, sim, sweep, target
-from ..monitor import cli as control_room  # rths monitor, spy, replay
 from .common import EXIT_DISK, EXIT_FAIL, EXIT_USAGE, link_exit
 
-GROUPS = (analysis, characterize, keys, sweep, sim, run, target, control_room)  # order of the help listing
+# the command groups (modules with register(subparsers)), in the order of the help listing
+GROUP_MODULES = ("rths.cli.analysis", "rths.cli.characterize", "rths.cli.keys", "rths.cli.sweep",
+                 "rths.cli.sim", "rths.cli.run", "rths.cli.target", "rths.monitor.cli")
+# command -> its group: `rths COMMAND ...` imports and registers that group only (start-up:
+# argparse builds one group's parsers, not all 25).  tests/host/test_startup.py checks that
+# this table is exactly what the groups register.
+COMMANDS = {
+    "gm": "rths.cli.analysis", "check": "rths.cli.analysis", "damper-id": "rths.cli.analysis",
+    "report": "rths.cli.analysis", "characterize": "rths.cli.characterize", "key": "rths.cli.keys",
+    "sweep": "rths.cli.sweep", "compile": "rths.cli.sim", "sil": "rths.cli.sim", "migrate": "rths.cli.sim",
+    "run": "rths.cli.run", **{c: "rths.cli.target" for c in (
+        "upload", "load", "arm", "start", "stop", "hold", "abort", "reset", "disarm", "status", "record")},
+    "monitor": "rths.monitor.cli", "spy": "rths.monitor.cli", "replay": "rths.monitor.cli",
+}
 
 
-def build_parser():
+def __getattr__(name):
+    if name == "GROUPS":          # every group module, imported (tests, the full help)
+        return tuple(importlib.import_module(m) for m in GROUP_MODULES)
+    raise AttributeError(name)
+
+
+def _command_of(argv) -> str | None:
+    """The subcommand of argv (the first word that is not an option), if it is known."""
+    for w in argv:
+        if w == "--":
+            return None
+        if not w.startswith("-"):
+            return w if w in COMMANDS else None
+    return None
+
+
+def build_parser(argv=None):
+    """The argument parser; with argv naming a known command, only that command's group
+    is registered (the same parser for that command, built in a fraction of the time)."""
+    cmd = _command_of(argv) if argv is not None else None
+    mods = (COMMANDS[cmd],) if cmd else GROUP_MODULES
     p = argparse.ArgumentParser(prog="rths", description="RTHS controller host tools",
                                 epilog="exit codes: 0 ok, 1 rejected/failed, 2 usage or invalid input "
                                        "(test, key or output file), 3 target timeout, 4 unstable "
@@ -60,13 +92,14 @@ def build_parser():
     p.add_argument("--debug", action="store_true",
                    help="print the Python traceback of an error (for a bug report)")
     sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
-    for g in GROUPS:
-        g.register(sub)
+    for m in mods:
+        importlib.import_module(m).register(sub)
     return p
 
 
 def main(argv=None):
-    p = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    p = build_parser(argv)
     a = p.parse_args(argv)
     if getattr(a, "func", None) is None:
         p.print_help()

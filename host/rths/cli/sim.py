@@ -25,6 +25,7 @@ def _cmd_sil(a):
     import numpy as np
     from .. import runfile, sil
     from ..runsummary import nan_figures, print_summary, run_plots, run_summary
+    runfile.prefetch_git_describe()          # answered while the run goes on
     desc, blob, text = load_test(a.test, a.set)
     path = Path(a.output) if a.output else default_out(a.test, "sil")
     check_output(path, a)
@@ -36,7 +37,8 @@ def _cmd_sil(a):
     s = run_summary(desc, data, final_state=out["final_state"],
                     fault=int(data["fault"][-1]) if len(data["fault"]) else 0)
     s["wall_s"] = secs
-    print(f"SIL run of {a.test}: {secs:.2f} s wall for {desc.duration:g} s")
+    print(f"SIL run of {a.test}: {secs:.4g} s wall for {desc.duration:g} s simulated "
+          f"({desc.duration / secs:.4g}x real time)")
     print_summary(s)
     try:
         runfile.write_spooled(path, data, columns=["seq"] + [k for k in data if k != "seq"],
