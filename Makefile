@@ -196,6 +196,7 @@ include firmware/msg/java.mk
 include deploy/deploy.mk
 include hil/rt/rt.mk
 include tests/fe/fe_elements.mk
+include tests/fe/fe_model.mk
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
 include tests/fuzz/fuzz.mk

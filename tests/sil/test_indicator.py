@@ -21,8 +21,10 @@ TOL_ENERGY = 1e-9      # relative: the telemetered injected energy vs the logged
 # unstable by design (docs/scenarios.md): not "stable scenarios"
 UNSTABLE = {"benchmark_mff.toml": "MFF diverges at 69 Hz (velocity HOLD at 6.1 s)",
             "seed002_free_vibration.toml": "5 ms delay > the critical 3.18 ms: the vibration grows"}
+# the indicator balances against the dense model's damping: refused with an [fe] frame
+FE_FRAMES = {"fe_frame_damper.toml"}
 STABLE = sorted(p.name for p in SCEN.glob("*.toml")
-                if not p.name.startswith("sweep_") and p.name not in UNSTABLE)
+                if not p.name.startswith("sweep_") and p.name not in set(UNSTABLE) | FE_FRAMES)
 
 
 def _raw(name, indicator=True):
@@ -132,4 +134,11 @@ def test_auto_noise_floor_is_the_sensor_noise():
     assert testdesc.parse(raw, p).cfg["safe_ind"]["e_min"] == 0.5
     raw["safety"]["indicator"]["energy_min"] = 0.5
     with pytest.raises(testdesc.TestFileError, match="energy_min"):
+        testdesc.parse(raw, p)
+
+
+def test_refused_with_an_fe_frame_naming_the_key():
+    from rths.schema import TestFileError
+    raw, p = _raw("fe_frame_damper.toml")
+    with pytest.raises(TestFileError, match=r"safety\.indicator: not available with an \[fe\] frame"):
         testdesc.parse(raw, p)

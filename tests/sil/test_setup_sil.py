@@ -74,7 +74,7 @@ def test_pose_is_the_forward_kinematics_of_the_readings(nominal):
     s0, s1 = strokes(out["setup.ux"][run], out["setup.rz"][run])
     assert np.max(np.abs(s0 - out["act0.disp"][run])) < TOL_FK
     assert np.max(np.abs(s1 - out["act1.disp"][run])) < TOL_FK
-    assert np.max(np.abs(out["setup.uy"][run])) == 0.0                # not a controlled DOF
+    assert "setup.uy" not in out                                     # not a controlled DOF: not sent
 
 
 def test_hybrid_response_is_the_whole_structure(nominal):

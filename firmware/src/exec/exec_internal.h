@@ -32,5 +32,11 @@ void rths_exec_cal_out(const rths_exec_slot *s, rths_hal_out *out);      /* SI -
 void rths_exec_zero_start(rths_exec *x, const rths_exec_slot *s);          /* at ARM */
 /* ARMED: 1 while the zeroing step averages (the actuators held), 0 once it is done */
 int rths_exec_zero_step(rths_exec *x, const rths_exec_slot *s, const rths_hal_in *in);
+/* exec_fe_hook.c: an FE frame as the numerical substructure (docs/fe.md) */
+RTHS_MUST_CHECK rths_status rths_exec_stage_fe(rths_exec *x, rths_exec_slot *s, const rths_cfg *c,
+                                              const char **why, const char **key, int32_t *index);
+RTHS_MUST_CHECK rths_status rths_exec_fe_tick_step(rths_exec *x, rths_exec_slot *s,
+                                                  const rths_hal_in *in);
+void rths_exec_fe_telem(const rths_exec *x, const rths_exec_slot *s, double *ch);
 
 #endif /* RTHS_EXEC_INTERNAL_H */

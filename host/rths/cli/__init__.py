@@ -49,7 +49,7 @@ from .common import EXIT_DISK, EXIT_FAIL, EXIT_USAGE, link_exit
 
 # the command groups (modules with register(subparsers)), in the order of the help listing
 GROUP_MODULES = ("rths.cli.analysis", "rths.cli.characterize", "rths.cli.keys", "rths.cli.sweep",
-                 "rths.cli.sim", "rths.cli.run", "rths.cli.target", "rths.monitor.cli")
+                 "rths.cli.sim", "rths.cli.run", "rths.cli.target", "rths.cli.opensees", "rths.monitor.cli")
 # command -> its group: `rths COMMAND ...` imports and registers that group only (start-up:
 # argparse builds one group's parsers, not all 25).  tests/host/test_startup.py checks that
 # this table is exactly what the groups register.
@@ -59,6 +59,7 @@ COMMANDS = {
     "sweep": "rths.cli.sweep", "compile": "rths.cli.sim", "sil": "rths.cli.sim", "migrate": "rths.cli.sim",
     "run": "rths.cli.run", **{c: "rths.cli.target" for c in (
         "upload", "load", "arm", "start", "stop", "hold", "abort", "reset", "disarm", "status", "record")},
+    "import-opensees": "rths.cli.opensees",
     "monitor": "rths.monitor.cli", "spy": "rths.monitor.cli", "replay": "rths.monitor.cli",
 }
 
