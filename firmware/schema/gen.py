@@ -18,6 +18,7 @@ Standard library only (tomllib, ast): it runs before any venv exists.
 from __future__ import annotations
 
 import ast
+import json
 import re
 import sys
 import tomllib
@@ -980,7 +981,7 @@ def py_module(version, units, enums, recs, limits, chans) -> str:
          "Record values are dicts of wire values (enum codes, 0/1 for booleans, floats;",
          "arrays as lists), exactly what the firmware's generated decoder checks; the",
          "validator returns the first error like rths_cfg_decode does.",
-         '"""', "# flake8: noqa", "import math", "", f"SCHEMA_VERSION = {version}", ""]
+         '"""', "# flake8: noqa", "import json as _json", "import math", "", f"SCHEMA_VERSION = {version}", ""]
     P.append("LIMITS = " + repr({k: v for k, v in sorted(limits.items())}))
     P.append("UNITS = " + repr(dict(units)))
     P.append("ENUMS = " + repr({n: {v: c for v, c, _ in e["values"]} for n, e in enums.items()}))
@@ -1004,7 +1005,11 @@ def py_module(version, units, enums, recs, limits, chans) -> str:
                         "checks": [{"expr": c.expr, "field": c.field, "msg": c.msg, "variant": c.variant}
                                    for c in r.checks],
                         "inputs": r.inputs})
-    P.append("RECORDS = " + repr(rec_tab))
+    # the big table as one JSON string: compiling a 150 KB dict literal costs ~90 ms at every
+    # start without .pyc (PYTHONDONTWRITEBYTECODE, a fresh checkout), one string ~1 ms
+    rec_json = json.dumps(rec_tab, separators=(",", ":"), allow_nan=False)
+    assert "'''" not in rec_json and json.loads(rec_json) == rec_tab
+    P.append("RECORDS = _json.loads(r'''" + rec_json + "''')")
     P.append("CHANNELS = " + repr(expand_channels(chans, limits)))
     P.append("")
     P += ["class Err(Exception):", "    def __init__(self, code, key, msg, index=-1):",

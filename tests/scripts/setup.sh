@@ -36,6 +36,11 @@ if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   .venv/bin/pip install -q -e './host[test]'
   echo "$want" > "$stamp"
 fi
+# byte-compile the host package once: an environment with PYTHONDONTWRITEBYTECODE (CI
+# sandboxes) otherwise recompiles every module at every `rths` start (the generated
+# rths/_schema.py alone ~50 ms); up-to-date files are skipped, a changed source is
+# recompiled in memory by Python as usual
+.venv/bin/python -m compileall -q -j 0 host/rths >/dev/null 2>&1 || true
 
 # The monitor page's JavaScript plotting library (uPlot), from the npm registry at the
 # version locked in host/rths/monitor/web/package-lock.json, copied into the host package

@@ -42,7 +42,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+# The host's linear algebra is small (matrices of a few hundred rows at most) and sweeps run
+# one process per core: OpenBLAS's thread pool only costs start-up (~50-70 ms of `import
+# numpy` on this machine).  A user's own setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from .. import __version__
 from .common import EXIT_DISK, EXIT_FAIL, EXIT_USAGE, link_exit
