@@ -365,6 +365,12 @@ class Target:
                 self._urg.unsubscribe(self._urg_sub)
             except Exception:
                 pass
+        # drop the LCM instances: their sockets and pipes (~6 fds each) are released only
+        # when the objects go (a long-running host creating clients would otherwise run
+        # out of descriptors; tests/link/test_link_client_fds.py)
+        self._urg_sub = None
+        self._lc = None
+        self._urg = None
 
     def __enter__(self) -> "Target":
         return self
@@ -375,8 +381,11 @@ class Target:
     def _pump(self) -> None:
         import select
         fds = [self._lc.fileno()] + ([self._urg.fileno()] if self._urg is not None else [])
+        poll = select.poll()  # not select(): no FD_SETSIZE (1024) limit on descriptor numbers
+        for fd in fds:
+            poll.register(fd, select.POLLIN)
         while not self._stop.is_set():
-            ready, _, _ = select.select(fds, [], [], 0.02)
+            ready = [fd for fd, _ in poll.poll(20)]
             if self._urg is not None and fds[1] in ready:
                 self._urg.handle_timeout(0)       # urgent acks first
             if fds[0] in ready:
