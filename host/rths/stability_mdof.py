@@ -718,6 +718,8 @@ def check_desc(desc, comps=None, plants=None, margins: bool = True) -> dict:
     """Verdict of the whole configured loop: {'stable', 'rho', 'critical_delay' (s, extra
     pure delay before actuator 0), 'gain_range' (factors on actuator 0's readings),
     'n_states'}; raises NotModelled."""
+    if desc.n == 0:  # an [fe] frame (docs/fe.md): no dense M, K, C to linearize here
+        raise NotModelled("an [fe] frame: the check models a dense numerical substructure")
     L = loop_from_desc(desc, comps, plants)
     A, _, _ = loop_matrices(L)
     rho = float(np.max(np.abs(np.linalg.eigvals(A))))

@@ -119,3 +119,14 @@ def test_damper_reduces_drifts_and_dissipates_energy():
     energy = np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x))
     assert energy > 0.0
     assert np.all(und["act0.force"] == 0.0)
+
+
+def test_pre_run_check_says_an_fe_frame_is_not_modelled():
+    """`rths run` / `rths sil` check the loop before they run: an [fe] frame is not a model
+    the stability check linearizes, so the verdict is 'not checked', saying why (it was an
+    IndexError: the whole-loop check took the FE test's 0 dense DOFs as a model)."""
+    from rths import preflight
+    d = testdesc.load(SCEN)
+    verdict, text = preflight.stability_check(d)
+    assert verdict is None
+    assert "not checked" in text and "[fe] frame" in text, text
