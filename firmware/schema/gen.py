@@ -1121,13 +1121,26 @@ def py_validate(r: Record, enums, limits) -> list:
             t = f.type
             vexpr = f"r[{f.name!r}]"
             if t.arr:
-                out.append(f"{ind}vals = [_f(x) for x in {vexpr}]")
+                out.append(f"{ind}vals = list(map(_f, {vexpr}))")
                 if t.arr == "fixed":
                     out.append(f"{ind}if len(vals) != {t.n}: raise Err('RTHS_E_LINK_DECODE', {r.name!r}, {(r.name.upper() + ' record shorter than its layout')!r}, idx)")
                 elif t.arr == "field":
                     out.append(f"{ind}if len(vals) != int(r[{t.count!r}]): raise Err('RTHS_E_LINK_DECODE', {r.name!r}, {(r.name.upper() + ' record shorter than its layout')!r}, idx)")
-                out.append(f"{ind}for v in vals:")
-                body = ind + "    "
+                bounds = [(a, getattr(f, a)) for a in ("min", "gt", "max", "lt") if getattr(f, a) is not None]
+                if t.base == "f64" and f.nan is None and all(isinstance(b, (int, float)) for _, b in bounds):
+                    # long arrays (records, matrices): one pass in C over the values; only
+                    # when something is out does the loop below find the first error
+                    ok = ["all(map(math.isfinite, vals))"]
+                    ops = {"min": "min(vals) >= ", "gt": "min(vals) > ", "max": "max(vals) <= ", "lt": "max(vals) < "}
+                    rng = " and ".join(ops[a] + repr(float(b)) for a, b in bounds)
+                    if rng:
+                        ok.append(f"(not vals or ({rng}))")
+                    out.append(f"{ind}if not ({' and '.join(ok)}):")
+                    loop_ind = ind + "    "
+                else:
+                    loop_ind = ind
+                out.append(f"{loop_ind}for v in vals:")
+                body = loop_ind + "    "
             else:
                 out.append(f"{ind}v = _f({vexpr})")
                 body = ind

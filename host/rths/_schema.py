@@ -50,12 +50,13 @@ def _v_run(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_RANGE', 'actuator', 'actuator: must be an integer in [1, RTHS_MAX_ACT]', idx)
     if v < 1.0: raise Err('RTHS_E_RANGE', 'actuator', 'actuator: must be an integer in [1, RTHS_MAX_ACT]', idx)
     if v > float(LIMITS['RTHS_MAX_ACT']): raise Err('RTHS_E_CAPACITY', 'actuator', 'actuator: must be an integer in [1, RTHS_MAX_ACT]', idx)
-    vals = [_f(x) for x in r['init_cmd']]
+    vals = list(map(_f, r['init_cmd']))
     if len(vals) != int(r['n_act']): raise Err('RTHS_E_LINK_DECODE', 'run', 'RUN record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].initial_command', 'actuator[].initial_command: not a finite number', idx)
-        if v < -10.0: raise Err('RTHS_E_RANGE', 'actuator[].initial_command', 'actuator[].initial_command: must be in [-10, 10] m', idx)
-        if v > 10.0: raise Err('RTHS_E_RANGE', 'actuator[].initial_command', 'actuator[].initial_command: must be in [-10, 10] m', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -10.0 and max(vals) <= 10.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].initial_command', 'actuator[].initial_command: not a finite number', idx)
+            if v < -10.0: raise Err('RTHS_E_RANGE', 'actuator[].initial_command', 'actuator[].initial_command: must be in [-10, 10] m', idx)
+            if v > 10.0: raise Err('RTHS_E_RANGE', 'actuator[].initial_command', 'actuator[].initial_command: must be in [-10, 10] m', idx)
     return None
 
 
@@ -65,7 +66,7 @@ def _v_monitor(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_RANGE', 'monitor.dofs', 'monitor.dofs: must be an integer in [0, RTHS_MAX_MONITOR]', idx)
     if v < 0.0: raise Err('RTHS_E_RANGE', 'monitor.dofs', 'monitor.dofs: must be an integer in [0, RTHS_MAX_MONITOR]', idx)
     if v > float(LIMITS['RTHS_MAX_MONITOR']): raise Err('RTHS_E_CAPACITY', 'monitor.dofs', 'monitor.dofs: must be an integer in [0, RTHS_MAX_MONITOR]', idx)
-    vals = [_f(x) for x in r['dof']]
+    vals = list(map(_f, r['dof']))
     if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'monitor', 'MONITOR record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'monitor.dofs', 'monitor.dofs: not a finite number', idx)
@@ -103,41 +104,45 @@ def _v_model(c, r, idx):
 
 
 def _v_mass(c, r, idx):
-    vals = [_f(x) for x in r['values']]
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.mass', 'structure.mass: not a finite number', idx)
-        if v < -1000000000000.0: raise Err('RTHS_E_SIZE', 'structure.mass', 'structure.mass: must be in [-1e+12, 1e+12] kg', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_SIZE', 'structure.mass', 'structure.mass: must be in [-1e+12, 1e+12] kg', idx)
+    vals = list(map(_f, r['values']))
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.mass', 'structure.mass: not a finite number', idx)
+            if v < -1000000000000.0: raise Err('RTHS_E_SIZE', 'structure.mass', 'structure.mass: must be in [-1e+12, 1e+12] kg', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_SIZE', 'structure.mass', 'structure.mass: must be in [-1e+12, 1e+12] kg', idx)
     if c.get('model') is not None and not (float(len(r['values'])) == (float(c['model']['n']) * float(c['model']['n']))): raise Err('RTHS_E_SIZE', 'structure.mass', 'structure.mass: mass matrix must hold n x n values', idx)
     return None
 
 
 def _v_k_lin(c, r, idx):
-    vals = [_f(x) for x in r['values']]
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: not a finite number', idx)
-        if v < -1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: must be in [-1e+15, 1e+15] N/m', idx)
-        if v > 1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: must be in [-1e+15, 1e+15] N/m', idx)
+    vals = list(map(_f, r['values']))
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000000.0 and max(vals) <= 1000000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: not a finite number', idx)
+            if v < -1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: must be in [-1e+15, 1e+15] N/m', idx)
+            if v > 1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: must be in [-1e+15, 1e+15] N/m', idx)
     if c.get('model') is not None and not (float(len(r['values'])) == (float(c['model']['n']) * float(c['model']['n']))): raise Err('RTHS_E_SIZE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: stiffness matrix must hold n x n values', idx)
     return None
 
 
 def _v_c_given(c, r, idx):
-    vals = [_f(x) for x in r['values']]
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.damping.matrix', 'structure.damping.matrix: not a finite number', idx)
-        if v < -1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.damping.matrix', 'structure.damping.matrix: must be in [-1e+15, 1e+15] N*s/m', idx)
-        if v > 1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.damping.matrix', 'structure.damping.matrix: must be in [-1e+15, 1e+15] N*s/m', idx)
+    vals = list(map(_f, r['values']))
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000000.0 and max(vals) <= 1000000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.damping.matrix', 'structure.damping.matrix: not a finite number', idx)
+            if v < -1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.damping.matrix', 'structure.damping.matrix: must be in [-1e+15, 1e+15] N*s/m', idx)
+            if v > 1000000000000000.0: raise Err('RTHS_E_SIZE', 'structure.damping.matrix', 'structure.damping.matrix: must be in [-1e+15, 1e+15] N*s/m', idx)
     if c.get('model') is not None and not (float(len(r['values'])) == (float(c['model']['n']) * float(c['model']['n']))): raise Err('RTHS_E_SIZE', 'structure.damping.matrix', 'structure.damping.matrix: damping matrix must hold n x n values', idx)
     return None
 
 
 def _v_iota(c, r, idx):
-    vals = [_f(x) for x in r['values']]
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.influence', 'structure.influence: not a finite number', idx)
-        if v < -1000.0: raise Err('RTHS_E_SIZE', 'structure.influence', 'structure.influence: must be in [-1000, 1000]', idx)
-        if v > 1000.0: raise Err('RTHS_E_SIZE', 'structure.influence', 'structure.influence: must be in [-1000, 1000]', idx)
+    vals = list(map(_f, r['values']))
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000.0 and max(vals) <= 1000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.influence', 'structure.influence: not a finite number', idx)
+            if v < -1000.0: raise Err('RTHS_E_SIZE', 'structure.influence', 'structure.influence: must be in [-1000, 1000]', idx)
+            if v > 1000.0: raise Err('RTHS_E_SIZE', 'structure.influence', 'structure.influence: must be in [-1000, 1000]', idx)
     if c.get('model') is not None and not (float(len(r['values'])) == float(c['model']['n'])): raise Err('RTHS_E_SIZE', 'structure.influence', 'structure.influence: influence vector must hold n values', idx)
     return None
 
@@ -156,12 +161,13 @@ def _v_ground(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
     if v < 2.0: raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
     if v > float(LIMITS['RTHS_MAX_LOAD_SAMPLES']): raise Err('RTHS_E_CAPACITY', 'ground_motion.file', 'ground_motion.file: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
-    vals = [_f(x) for x in r['accel']]
+    vals = list(map(_f, r['accel']))
     if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'ground', 'GROUND record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'ground_motion.file', 'ground_motion.file: not a finite number', idx)
-        if v < -1000.0: raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be in [-1000, 1000] m/s^2', idx)
-        if v > 1000.0: raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be in [-1000, 1000] m/s^2', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000.0 and max(vals) <= 1000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'ground_motion.file', 'ground_motion.file: not a finite number', idx)
+            if v < -1000.0: raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be in [-1000, 1000] m/s^2', idx)
+            if v > 1000.0: raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be in [-1000, 1000] m/s^2', idx)
     return None
 
 
@@ -207,12 +213,13 @@ def _v_load(c, r, idx):
         if v != math.floor(v): raise Err('RTHS_E_MODEL_LOAD', 'load.count', 'load.count: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
         if v < 2.0: raise Err('RTHS_E_MODEL_LOAD', 'load.count', 'load.count: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
         if v > float(LIMITS['RTHS_MAX_LOAD_SAMPLES']): raise Err('RTHS_E_CAPACITY', 'load.count', 'load.count: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
-        vals = [_f(x) for x in r['values']]
+        vals = list(map(_f, r['values']))
         if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'load', 'LOAD record shorter than its layout', idx)
-        for v in vals:
-            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'load[].values', 'load[].values: not a finite number', idx)
-            if v < -1000000.0: raise Err('RTHS_E_MODEL_LOAD', 'load[].values', 'load[].values: must be in [-1e+06, 1e+06]', idx)
-            if v > 1000000.0: raise Err('RTHS_E_MODEL_LOAD', 'load[].values', 'load[].values: must be in [-1e+06, 1e+06]', idx)
+        if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
+            for v in vals:
+                if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'load[].values', 'load[].values: not a finite number', idx)
+                if v < -1000000.0: raise Err('RTHS_E_MODEL_LOAD', 'load[].values', 'load[].values: must be in [-1e+06, 1e+06]', idx)
+                if v > 1000000.0: raise Err('RTHS_E_MODEL_LOAD', 'load[].values', 'load[].values: must be in [-1e+06, 1e+06]', idx)
     return None
 
 
@@ -492,12 +499,13 @@ def _v_fe_material(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]', idx)
     if v < 0.0: raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]', idx)
     if v > float(LIMITS['RTHS_MAT_MAX_PARAMS']): raise Err('RTHS_E_CAPACITY', 'fe.materials[].params', 'fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]', idx)
-    vals = [_f(x) for x in r['p']]
+    vals = list(map(_f, r['p']))
     if len(vals) != int(r['n']): raise Err('RTHS_E_LINK_DECODE', 'fe_material', 'FE_MATERIAL record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.materials[].params', 'fe.materials[].params: not a finite number', idx)
-        if v < -1000000000000000.0: raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be in [-1e+15, 1e+15]', idx)
-        if v > 1000000000000000.0: raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be in [-1e+15, 1e+15]', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000000.0 and max(vals) <= 1000000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.materials[].params', 'fe.materials[].params: not a finite number', idx)
+            if v < -1000000000000000.0: raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be in [-1e+15, 1e+15]', idx)
+            if v > 1000000000000000.0: raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be in [-1e+15, 1e+15]', idx)
     return None
 
 
@@ -541,12 +549,13 @@ def _v_fe_part(c, r, idx):
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.sections[].layers', 'fe.sections[].layers: not a finite number', idx)
     if v < 0.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].layers', 'fe.sections[].layers: must be in [0, 1e+06] m^2', idx)
     if v > 1000000.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].layers', 'fe.sections[].layers: must be in [0, 1e+06] m^2', idx)
-    vals = [_f(x) for x in r['v']]
+    vals = list(map(_f, r['v']))
     if len(vals) != 8: raise Err('RTHS_E_LINK_DECODE', 'fe_part', 'FE_PART record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.sections[].patches', 'fe.sections[].patches: not a finite number', idx)
-        if v < -1000000.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].patches', 'fe.sections[].patches: must be in [-1e+06, 1e+06] m', idx)
-        if v > 1000000.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].patches', 'fe.sections[].patches: must be in [-1e+06, 1e+06] m', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.sections[].patches', 'fe.sections[].patches: not a finite number', idx)
+            if v < -1000000.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].patches', 'fe.sections[].patches: must be in [-1e+06, 1e+06] m', idx)
+            if v > 1000000.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].patches', 'fe.sections[].patches: must be in [-1e+06, 1e+06] m', idx)
     return None
 
 
@@ -585,13 +594,14 @@ def _v_fe_element(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be an integer in [0, 3]', idx)
     if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be an integer in [0, 3]', idx)
     if v > 3.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be an integer in [0, 3]', idx)
-    vals = [_f(x) for x in r['dir']]
+    vals = list(map(_f, r['dir']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'fe_element', 'FE_ELEMENT record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].dirs', 'fe.elements[].dirs: not a finite number', idx)
-        if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be in [0, 3]', idx)
-        if v > 3.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be in [0, 3]', idx)
-    vals = [_f(x) for x in r['mat']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 3.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].dirs', 'fe.elements[].dirs: not a finite number', idx)
+            if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be in [0, 3]', idx)
+            if v > 3.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be in [0, 3]', idx)
+    vals = list(map(_f, r['mat']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'fe_element', 'FE_ELEMENT record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].materials', 'fe.elements[].materials: not a finite number', idx)
@@ -619,12 +629,13 @@ def _v_fe_element(c, r, idx):
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].Iz', 'fe.elements[].Iz: not a finite number', idx)
     if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].Iz', 'fe.elements[].Iz: must be in [0, 1e+06] m^4', idx)
     if v > 1000000.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].Iz', 'fe.elements[].Iz: must be in [0, 1e+06] m^4', idx)
-    vals = [_f(x) for x in r['orient']]
+    vals = list(map(_f, r['orient']))
     if len(vals) != 4: raise Err('RTHS_E_LINK_DECODE', 'fe_element', 'FE_ELEMENT record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].orient', 'fe.elements[].orient: not a finite number', idx)
-        if v < -1000000.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].orient', 'fe.elements[].orient: must be in [-1e+06, 1e+06]', idx)
-        if v > 1000000.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].orient', 'fe.elements[].orient: must be in [-1e+06, 1e+06]', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].orient', 'fe.elements[].orient: not a finite number', idx)
+            if v < -1000000.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].orient', 'fe.elements[].orient: must be in [-1e+06, 1e+06]', idx)
+            if v > 1000000.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].orient', 'fe.elements[].orient: must be in [-1e+06, 1e+06]', idx)
     v = _f(r['shear_dist'])
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].shear_dist', 'fe.elements[].shear_dist: not a finite number', idx)
     if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].shear_dist', 'fe.elements[].shear_dist: must be in [0, 1]', idx)
@@ -669,12 +680,13 @@ def _v_fe_series(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]', idx)
     if v < 0.0: raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]', idx)
     if v > float(LIMITS['RTHS_FE_MAX_SAMPLES']): raise Err('RTHS_E_CAPACITY', 'fe.time_series[].values', 'fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]', idx)
-    vals = [_f(x) for x in r['values']]
+    vals = list(map(_f, r['values']))
     if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'fe_series', 'FE_SERIES record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.time_series[].values', 'fe.time_series[].values: not a finite number', idx)
-        if v < -1000000000000.0: raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be in [-1e+12, 1e+12]', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be in [-1e+12, 1e+12]', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.time_series[].values', 'fe.time_series[].values: not a finite number', idx)
+            if v < -1000000000000.0: raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be in [-1e+12, 1e+12]', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be in [-1e+12, 1e+12]', idx)
     return None
 
 
@@ -760,26 +772,27 @@ def _v_fe_act(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]', idx)
     if v < 1.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]', idx)
     if v > float(LIMITS['RTHS_FE_MAX_ACT_TERMS']): raise Err('RTHS_E_CAPACITY', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]', idx)
-    vals = [_f(x) for x in r['node']]
+    vals = list(map(_f, r['node']))
     if len(vals) != int(r['n_terms']): raise Err('RTHS_E_LINK_DECODE', 'fe_act', 'FE_ACT record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: not a finite number', idx)
         if v != math.floor(v): raise Err('RTHS_E_FE_NODE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]', idx)
         if v < 0.0: raise Err('RTHS_E_FE_NODE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]', idx)
         if v > float(LIMITS['RTHS_FE_MAX_NODES']): raise Err('RTHS_E_CAPACITY', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]', idx)
-    vals = [_f(x) for x in r['comp']]
+    vals = list(map(_f, r['comp']))
     if len(vals) != int(r['n_terms']): raise Err('RTHS_E_LINK_DECODE', 'fe_act', 'FE_ACT record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: not a finite number', idx)
         if v != math.floor(v): raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, 2]', idx)
         if v < 0.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, 2]', idx)
         if v > 2.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, 2]', idx)
-    vals = [_f(x) for x in r['w']]
+    vals = list(map(_f, r['w']))
     if len(vals) != int(r['n_terms']): raise Err('RTHS_E_LINK_DECODE', 'fe_act', 'FE_ACT record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: not a finite number', idx)
-        if v < -1000000.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be in [-1e+06, 1e+06]', idx)
-        if v > 1000000.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be in [-1e+06, 1e+06]', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: not a finite number', idx)
+            if v < -1000000.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be in [-1e+06, 1e+06]', idx)
+            if v > 1000000.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be in [-1e+06, 1e+06]', idx)
     v = _f(r['k_est'])
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.actuators[].k_est', 'fe.actuators[].k_est: not a finite number', idx)
     if v < 0.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].k_est', 'fe.actuators[].k_est: must be in [0, 1e+12] N/m', idx)
@@ -847,30 +860,34 @@ def _v_ats(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.skip', 'actuator[].ats.skip: must be an integer in [1, RTHS_MAX_ATS_WINDOW]', idx)
     if v < 1.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.skip', 'actuator[].ats.skip: must be an integer in [1, RTHS_MAX_ATS_WINDOW]', idx)
     if v > float(LIMITS['RTHS_MAX_ATS_WINDOW']): raise Err('RTHS_E_CAPACITY', 'actuator[].ats.skip', 'actuator[].ats.skip: must be an integer in [1, RTHS_MAX_ATS_WINDOW]', idx)
-    vals = [_f(x) for x in r['a_init']]
+    vals = list(map(_f, r['a_init']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: not a finite number', idx)
-        if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: must be in [0, 10]', idx)
-        if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: must be in [0, 10]', idx)
-    vals = [_f(x) for x in r['a_min']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 10.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: not a finite number', idx)
+            if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: must be in [0, 10]', idx)
+            if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: must be in [0, 10]', idx)
+    vals = list(map(_f, r['a_min']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: not a finite number', idx)
-        if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
-        if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
-    vals = [_f(x) for x in r['a_max']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 10.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: not a finite number', idx)
+            if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
+            if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
+    vals = list(map(_f, r['a_max']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: not a finite number', idx)
-        if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
-        if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
-    vals = [_f(x) for x in r['mrc']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 10.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: not a finite number', idx)
+            if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
+            if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
+    vals = list(map(_f, r['mrc']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.max_rate', 'actuator[].ats.max_rate: not a finite number', idx)
-        if v <= 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.max_rate', 'actuator[].ats.max_rate: must be in (0, 1e+06]', idx)
-        if v > 1000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.max_rate', 'actuator[].ats.max_rate: must be in (0, 1e+06]', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) > 0.0 and max(vals) <= 1000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.max_rate', 'actuator[].ats.max_rate: not a finite number', idx)
+            if v <= 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.max_rate', 'actuator[].ats.max_rate: must be in (0, 1e+06]', idx)
+            if v > 1000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.max_rate', 'actuator[].ats.max_rate: must be in (0, 1e+06]', idx)
     v = _f(r['trigger'])
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.trigger', 'actuator[].ats.trigger: not a finite number', idx)
     if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.trigger', 'actuator[].ats.trigger: must be in [0, 1] m', idx)
@@ -1163,7 +1180,7 @@ def _v_lti_stage(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be an integer in [1, RTHS_LTI_MAX_IO]', idx)
     if v < 1.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be an integer in [1, RTHS_LTI_MAX_IO]', idx)
     if v > float(LIMITS['RTHS_LTI_MAX_IO']): raise Err('RTHS_E_CAPACITY', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be an integer in [1, RTHS_LTI_MAX_IO]', idx)
-    vals = [_f(x) for x in r['src']]
+    vals = list(map(_f, r['src']))
     if len(vals) != 4: raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].inputs', 'actuator[].lti.stage[].inputs: not a finite number', idx)
@@ -1239,36 +1256,41 @@ def _v_lti_stage(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be an integer in [0, RTHS_LTI_MAX_STATES * RTHS_LTI_MAX_IO]', idx)
     if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be an integer in [0, RTHS_LTI_MAX_STATES * RTHS_LTI_MAX_IO]', idx)
     if v > (float(LIMITS['RTHS_LTI_MAX_STATES']) * float(LIMITS['RTHS_LTI_MAX_IO'])): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be an integer in [0, RTHS_LTI_MAX_STATES * RTHS_LTI_MAX_IO]', idx)
-    vals = [_f(x) for x in r['A']]
+    vals = list(map(_f, r['A']))
     if len(vals) != int(r['na']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: not a finite number', idx)
-        if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: must be in [-1e+12, 1e+12]', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: must be in [-1e+12, 1e+12]', idx)
-    vals = [_f(x) for x in r['B']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: not a finite number', idx)
+            if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: must be in [-1e+12, 1e+12]', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: must be in [-1e+12, 1e+12]', idx)
+    vals = list(map(_f, r['B']))
     if len(vals) != int(r['nb']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: not a finite number', idx)
-        if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: must be in [-1e+12, 1e+12]', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: must be in [-1e+12, 1e+12]', idx)
-    vals = [_f(x) for x in r['C']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: not a finite number', idx)
+            if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: must be in [-1e+12, 1e+12]', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: must be in [-1e+12, 1e+12]', idx)
+    vals = list(map(_f, r['C']))
     if len(vals) != int(r['nc']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: not a finite number', idx)
-        if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: must be in [-1e+12, 1e+12]', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: must be in [-1e+12, 1e+12]', idx)
-    vals = [_f(x) for x in r['D']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: not a finite number', idx)
+            if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: must be in [-1e+12, 1e+12]', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: must be in [-1e+12, 1e+12]', idx)
+    vals = list(map(_f, r['D']))
     if len(vals) != int(r['nd']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: not a finite number', idx)
-        if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be in [-1e+12, 1e+12]', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be in [-1e+12, 1e+12]', idx)
-    vals = [_f(x) for x in r['L']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: not a finite number', idx)
+            if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be in [-1e+12, 1e+12]', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be in [-1e+12, 1e+12]', idx)
+    vals = list(map(_f, r['L']))
     if len(vals) != int(r['nl']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: not a finite number', idx)
-        if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be in [-1e+12, 1e+12]', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be in [-1e+12, 1e+12]', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: not a finite number', idx)
+            if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be in [-1e+12, 1e+12]', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be in [-1e+12, 1e+12]', idx)
     if not (float(r['na']) == (float(r['nx']) * float(r['nx']))): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: A must be nx x nx', idx)
     if not (float(r['nb']) == (float(r['nx']) * float(r['nu']))): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: B must be nx x nu (nu = the number of inputs)', idx)
     if not (float(r['nc']) == (float(r['ny']) * float(r['nx']))): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: C must be ny x nx', idx)
@@ -1298,18 +1320,20 @@ def _v_setup_act(c, r, idx):
     v = _f(r['dof'])
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].setup.dof', 'actuator[].setup.dof: not a finite number', idx)
     if v not in [0.0, 1.0, 2.0]: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.dof', 'actuator[].setup.dof: must be one of ux, uy, rz', idx)
-    vals = [_f(x) for x in r['base']]
+    vals = list(map(_f, r['base']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'setup_act', 'SETUP_ACT record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].setup.base', 'actuator[].setup.base: not a finite number', idx)
-        if v < -100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.base', 'actuator[].setup.base: must be in [-100, 100] m', idx)
-        if v > 100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.base', 'actuator[].setup.base: must be in [-100, 100] m', idx)
-    vals = [_f(x) for x in r['attach']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].setup.base', 'actuator[].setup.base: not a finite number', idx)
+            if v < -100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.base', 'actuator[].setup.base: must be in [-100, 100] m', idx)
+            if v > 100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.base', 'actuator[].setup.base: must be in [-100, 100] m', idx)
+    vals = list(map(_f, r['attach']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'setup_act', 'SETUP_ACT record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].setup.attach', 'actuator[].setup.attach: not a finite number', idx)
-        if v < -100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.attach', 'actuator[].setup.attach: must be in [-100, 100] m', idx)
-        if v > 100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.attach', 'actuator[].setup.attach: must be in [-100, 100] m', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].setup.attach', 'actuator[].setup.attach: not a finite number', idx)
+            if v < -100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.attach', 'actuator[].setup.attach: must be in [-100, 100] m', idx)
+            if v > 100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.attach', 'actuator[].setup.attach: must be in [-100, 100] m', idx)
     if not ((float(r['base'][int(0.0)]) != float(r['attach'][int(0.0)])) or (float(r['base'][int(1.0)]) != float(r['attach'][int(1.0)]))): raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.attach', 'actuator[].setup.attach: an actuator of zero length (base = attach)', idx)
     return None
 
@@ -1335,11 +1359,12 @@ def _v_safe_ind(c, r, idx):
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'safety.indicator.hold', 'safety.indicator.hold: not a finite number', idx)
     if v <= 0.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.hold', 'safety.indicator.hold: must be in (0, 100] s', idx)
     if v > 100.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.hold', 'safety.indicator.hold: must be in (0, 100] s', idx)
-    vals = [_f(x) for x in r['c_exp']]
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'safety.indicator.specimen_damping', 'safety.indicator.specimen_damping: not a finite number', idx)
-        if v < 0.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.specimen_damping', 'safety.indicator.specimen_damping: must be in [0, 1e+12] N*s/m', idx)
-        if v > 1000000000000.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.specimen_damping', 'safety.indicator.specimen_damping: must be in [0, 1e+12] N*s/m', idx)
+    vals = list(map(_f, r['c_exp']))
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 1000000000000.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'safety.indicator.specimen_damping', 'safety.indicator.specimen_damping: not a finite number', idx)
+            if v < 0.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.specimen_damping', 'safety.indicator.specimen_damping: must be in [0, 1e+12] N*s/m', idx)
+            if v > 1000000000000.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.specimen_damping', 'safety.indicator.specimen_damping: must be in [0, 1e+12] N*s/m', idx)
     if c.get('run') is not None and not (float(math.floor(((float(r['window']) * float(c['run']['rate_hz'])) + 0.5))) >= 16.0): raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.window', 'safety.indicator.window: window shorter than 16 ticks', idx)
     if c.get('run') is not None and not (float(math.floor(((float(r['window']) * float(c['run']['rate_hz'])) + 0.5))) <= float(LIMITS['RTHS_SAFE_IND_WINDOW'])): raise Err('RTHS_E_CAPACITY', 'safety.indicator.window', 'safety.indicator.window: window longer than RTHS_SAFE_IND_WINDOW ticks', idx)
     if c.get('run') is not None and not (float(math.floor(((float(r['hold']) * float(c['run']['rate_hz'])) + 0.5))) >= 1.0): raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.hold', 'safety.indicator.hold: hold shorter than one tick', idx)
@@ -1830,18 +1855,20 @@ def _v_emu_coupled(c, r, idx):
 
 def _v_emu_coupled_act(c, r, idx):
     act = idx
-    vals = [_f(x) for x in r['base']]
+    vals = list(map(_f, r['base']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'emu_coupled_act', 'EMU_COUPLED_ACT record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: not a finite number', idx)
-        if v < -100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: must be in [-100, 100] m', idx)
-        if v > 100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: must be in [-100, 100] m', idx)
-    vals = [_f(x) for x in r['attach']]
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: not a finite number', idx)
+            if v < -100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: must be in [-100, 100] m', idx)
+            if v > 100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: must be in [-100, 100] m', idx)
+    vals = list(map(_f, r['attach']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'emu_coupled_act', 'EMU_COUPLED_ACT record shorter than its layout', idx)
-    for v in vals:
-        if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'emulator.actuator[].coupled.attach', 'emulator.actuator[].coupled.attach: not a finite number', idx)
-        if v < -100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.attach', 'emulator.actuator[].coupled.attach: must be in [-100, 100] m', idx)
-        if v > 100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.attach', 'emulator.actuator[].coupled.attach: must be in [-100, 100] m', idx)
+    if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
+        for v in vals:
+            if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'emulator.actuator[].coupled.attach', 'emulator.actuator[].coupled.attach: not a finite number', idx)
+            if v < -100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.attach', 'emulator.actuator[].coupled.attach: must be in [-100, 100] m', idx)
+            if v > 100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.attach', 'emulator.actuator[].coupled.attach: must be in [-100, 100] m', idx)
     if not ((float(r['base'][int(0.0)]) != float(r['attach'][int(0.0)])) or (float(r['base'][int(1.0)]) != float(r['attach'][int(1.0)]))): raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.attach', 'emulator.actuator[].coupled.attach: an actuator of zero length (base = attach)', idx)
     return None
 

@@ -32,7 +32,7 @@ values = ["0.3 s", "0.5 s", "0.8 s", "1.2 s", "2 s"]
 zeta = 0.02
 [[axis]]
 kind = "delay"
-linspace = ["0 ms", "14 ms", 16]
+linspace = ["0 ms", "14 ms", 64]
 """
 
 
@@ -106,7 +106,7 @@ def main():
             cluster.close()
         rows.append((nw, t_start, wall, n / wall, in_worker, own))
     w1 = rows[0][2] / n
-    print(f"{n} cases (SDOF, 3 s of El Centro at 1024 Hz, KR-alpha, 5 periods x 16 delays 0-14 ms); "
+    print(f"{n} cases (SDOF, 3 s of El Centro at 1024 Hz, KR-alpha, 5 periods x 64 delays 0-14 ms); "
           f"load average (1, 5, 15 min) {load0} at the start, {load()} at the end, on "
           f"{os.cpu_count()} cores (shared machine: other engineers' builds and tests).\n")
     print("| quantity | value |")
