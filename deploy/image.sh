@@ -7,7 +7,7 @@
 #              linux-image-rt-amd64, systemd-boot's EFI binary, ssh, rt-tests, ...),
 #              rths-target's .deb installed with apt (service and first-boot key
 #              enabled), the first-boot setup (deploy/image/rths-firstboot), networkd
-#              with the lab network file, LCM ttl=1.
+#              with the lab network file, LCM as the package sets it (ttl=0).
 #   disk image OUT/rths-target-VERSION.img: GPT, an EFI system partition (FAT32,
 #              256 MiB: systemd-boot as the removable-media loader EFI/BOOT/BOOTX64.EFI,
 #              the kernel, the initramfs, loader/entries/rths.conf, the lab folder rths/)
@@ -52,8 +52,8 @@ deploy/rootfs.sh run "$tree" "
   apt-get update -qq
   apt-get install -y -q --no-install-recommends /tmp/$(basename "$deb")
   rm -f /tmp/$(basename "$deb")
-  # a separate host PC on the lab network: LCM multicast one hop (docs/target-pc.md)
-  sed -i 's|^RTHS_LCM_URL=.*|RTHS_LCM_URL=udpm://239.255.76.67:7667?ttl=1|' /etc/rths/rths-target.conf
+  # LCM stays the package's loopback-only default (ttl=0); the lab sets ttl=1 for its
+  # dedicated host network in /etc/rths/rths-target.conf (docs/target-pc.md)
   systemctl enable rths-firstboot.service systemd-networkd.service ssh.service rths-target.service \
     rths-target-keygen.service
   # no periodic background jobs on a real-time target (a lab runs them between tests)

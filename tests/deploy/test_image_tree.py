@@ -79,6 +79,6 @@ def test_per_copy_identity_left_to_the_first_boot(tree):
     fstab = (root / "etc/fstab").read_text()
     assert f"UUID={info['root_uuid']}  /  " in fstab and f"UUID={info['esp_uuid']}   /boot/efi" in fstab
     conf = (root / "etc/rths/rths-target.conf").read_text()
-    assert "RTHS_LCM_URL=udpm://239.255.76.67:7667?ttl=1\n" in conf  # a host PC on the lab network
+    assert "RTHS_LCM_URL=udpm://239.255.76.67:7667?ttl=0\n" in conf  # loopback only until the lab sets ttl=1
     for script in ("usr/local/sbin/rths-firstboot", "etc/kernel/postinst.d/zz-rths-esp"):
         subprocess.run(["sh", "-n", str(root / script)], check=True)

@@ -470,7 +470,7 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
     }
   }
   const int tangent = kind == RTHS_INT_NEWMARK_MOD && n <= RTHS_INT_TANGENT_MAX_DOF;
-  if (tangent) { /* copies of M, C; set_tangent's Kbar, its inverse, new Pn; the prepare-time Pn */
+  if (tangent) { /* copies of M, C; set_tangent's Kbar, its inverse, the next Pn; the prepare-time Pn */
     o_tan = need;
     need += 4 * nn + 6 * nq;
   }

@@ -128,7 +128,7 @@ static uint32_t symbolic_partition(const rths_la_csr *A, uint32_t n, uint64_t *n
   for (uint32_t k = 0; k < n; ++k) s_iperm[s_perm[k]] = k;
   etree(A, n);
   postorder(n);
-  /* compose: new index t <- old new index s_post[t] */
+  /* compose: renumbered index t <- earlier index s_post[t] */
   for (uint32_t t = 0; t < n; ++t) s_ipost[s_post[t]] = t;
   for (uint32_t t = 0; t < n; ++t) s_stack[t] = s_perm[s_post[t]];
   for (uint32_t t = 0; t < n; ++t) {

@@ -238,7 +238,7 @@ static uint32_t rcm_component(uint32_t start, int32_t id, uint32_t *out) {
       s_mark[w] = st;
       out[tail++] = w;
     }
-    /* sort the new ones by degree (insertion; short) */
+    /* sort the added ones by degree (insertion; short) */
     for (uint32_t a = t0 + 1; a < tail; ++a) {
       const uint32_t x = out[a], dx = cdeg(x, id);
       uint32_t b = a;
