@@ -1121,7 +1121,9 @@ def py_validate(r: Record, enums, limits) -> list:
             t = f.type
             vexpr = f"r[{f.name!r}]"
             if t.arr:
-                out.append(f"{ind}vals = list(map(_f, {vexpr}))")
+                # float itself (= _f), so the map runs in C: a sweep validates a 1642-sample
+                # ground record per case, 0.25 ms through a Python-level _f per value
+                out.append(f"{ind}vals = list(map(float, {vexpr}))")
                 if t.arr == "fixed":
                     out.append(f"{ind}if len(vals) != {t.n}: raise Err('RTHS_E_LINK_DECODE', {r.name!r}, {(r.name.upper() + ' record shorter than its layout')!r}, idx)")
                 elif t.arr == "field":

@@ -50,7 +50,7 @@ def _v_run(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_RANGE', 'actuator', 'actuator: must be an integer in [1, RTHS_MAX_ACT]', idx)
     if v < 1.0: raise Err('RTHS_E_RANGE', 'actuator', 'actuator: must be an integer in [1, RTHS_MAX_ACT]', idx)
     if v > float(LIMITS['RTHS_MAX_ACT']): raise Err('RTHS_E_CAPACITY', 'actuator', 'actuator: must be an integer in [1, RTHS_MAX_ACT]', idx)
-    vals = list(map(_f, r['init_cmd']))
+    vals = list(map(float, r['init_cmd']))
     if len(vals) != int(r['n_act']): raise Err('RTHS_E_LINK_DECODE', 'run', 'RUN record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -10.0 and max(vals) <= 10.0))):
         for v in vals:
@@ -66,7 +66,7 @@ def _v_monitor(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_RANGE', 'monitor.dofs', 'monitor.dofs: must be an integer in [0, RTHS_MAX_MONITOR]', idx)
     if v < 0.0: raise Err('RTHS_E_RANGE', 'monitor.dofs', 'monitor.dofs: must be an integer in [0, RTHS_MAX_MONITOR]', idx)
     if v > float(LIMITS['RTHS_MAX_MONITOR']): raise Err('RTHS_E_CAPACITY', 'monitor.dofs', 'monitor.dofs: must be an integer in [0, RTHS_MAX_MONITOR]', idx)
-    vals = list(map(_f, r['dof']))
+    vals = list(map(float, r['dof']))
     if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'monitor', 'MONITOR record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'monitor.dofs', 'monitor.dofs: not a finite number', idx)
@@ -104,7 +104,7 @@ def _v_model(c, r, idx):
 
 
 def _v_mass(c, r, idx):
-    vals = list(map(_f, r['values']))
+    vals = list(map(float, r['values']))
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.mass', 'structure.mass: not a finite number', idx)
@@ -115,7 +115,7 @@ def _v_mass(c, r, idx):
 
 
 def _v_k_lin(c, r, idx):
-    vals = list(map(_f, r['values']))
+    vals = list(map(float, r['values']))
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000000.0 and max(vals) <= 1000000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.stiffness_matrix', 'structure.stiffness_matrix: not a finite number', idx)
@@ -126,7 +126,7 @@ def _v_k_lin(c, r, idx):
 
 
 def _v_c_given(c, r, idx):
-    vals = list(map(_f, r['values']))
+    vals = list(map(float, r['values']))
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000000.0 and max(vals) <= 1000000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.damping.matrix', 'structure.damping.matrix: not a finite number', idx)
@@ -137,7 +137,7 @@ def _v_c_given(c, r, idx):
 
 
 def _v_iota(c, r, idx):
-    vals = list(map(_f, r['values']))
+    vals = list(map(float, r['values']))
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000.0 and max(vals) <= 1000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'structure.influence', 'structure.influence: not a finite number', idx)
@@ -161,7 +161,7 @@ def _v_ground(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
     if v < 2.0: raise Err('RTHS_E_MODEL_LOAD', 'ground_motion.file', 'ground_motion.file: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
     if v > float(LIMITS['RTHS_MAX_LOAD_SAMPLES']): raise Err('RTHS_E_CAPACITY', 'ground_motion.file', 'ground_motion.file: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
-    vals = list(map(_f, r['accel']))
+    vals = list(map(float, r['accel']))
     if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'ground', 'GROUND record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000.0 and max(vals) <= 1000.0))):
         for v in vals:
@@ -213,7 +213,7 @@ def _v_load(c, r, idx):
         if v != math.floor(v): raise Err('RTHS_E_MODEL_LOAD', 'load.count', 'load.count: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
         if v < 2.0: raise Err('RTHS_E_MODEL_LOAD', 'load.count', 'load.count: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
         if v > float(LIMITS['RTHS_MAX_LOAD_SAMPLES']): raise Err('RTHS_E_CAPACITY', 'load.count', 'load.count: must be an integer in [2, RTHS_MAX_LOAD_SAMPLES]', idx)
-        vals = list(map(_f, r['values']))
+        vals = list(map(float, r['values']))
         if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'load', 'LOAD record shorter than its layout', idx)
         if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
             for v in vals:
@@ -499,7 +499,7 @@ def _v_fe_material(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]', idx)
     if v < 0.0: raise Err('RTHS_E_MAT_PARAM', 'fe.materials[].params', 'fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]', idx)
     if v > float(LIMITS['RTHS_MAT_MAX_PARAMS']): raise Err('RTHS_E_CAPACITY', 'fe.materials[].params', 'fe.materials[].params: must be an integer in [0, RTHS_MAT_MAX_PARAMS]', idx)
-    vals = list(map(_f, r['p']))
+    vals = list(map(float, r['p']))
     if len(vals) != int(r['n']): raise Err('RTHS_E_LINK_DECODE', 'fe_material', 'FE_MATERIAL record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000000.0 and max(vals) <= 1000000000000000.0))):
         for v in vals:
@@ -549,7 +549,7 @@ def _v_fe_part(c, r, idx):
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.sections[].layers', 'fe.sections[].layers: not a finite number', idx)
     if v < 0.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].layers', 'fe.sections[].layers: must be in [0, 1e+06] m^2', idx)
     if v > 1000000.0: raise Err('RTHS_E_SEC_PARAM', 'fe.sections[].layers', 'fe.sections[].layers: must be in [0, 1e+06] m^2', idx)
-    vals = list(map(_f, r['v']))
+    vals = list(map(float, r['v']))
     if len(vals) != 8: raise Err('RTHS_E_LINK_DECODE', 'fe_part', 'FE_PART record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
         for v in vals:
@@ -594,14 +594,14 @@ def _v_fe_element(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be an integer in [0, 3]', idx)
     if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be an integer in [0, 3]', idx)
     if v > 3.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be an integer in [0, 3]', idx)
-    vals = list(map(_f, r['dir']))
+    vals = list(map(float, r['dir']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'fe_element', 'FE_ELEMENT record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 3.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].dirs', 'fe.elements[].dirs: not a finite number', idx)
             if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be in [0, 3]', idx)
             if v > 3.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].dirs', 'fe.elements[].dirs: must be in [0, 3]', idx)
-    vals = list(map(_f, r['mat']))
+    vals = list(map(float, r['mat']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'fe_element', 'FE_ELEMENT record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].materials', 'fe.elements[].materials: not a finite number', idx)
@@ -629,7 +629,7 @@ def _v_fe_element(c, r, idx):
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.elements[].Iz', 'fe.elements[].Iz: not a finite number', idx)
     if v < 0.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].Iz', 'fe.elements[].Iz: must be in [0, 1e+06] m^4', idx)
     if v > 1000000.0: raise Err('RTHS_E_FE_ELEM_PARAM', 'fe.elements[].Iz', 'fe.elements[].Iz: must be in [0, 1e+06] m^4', idx)
-    vals = list(map(_f, r['orient']))
+    vals = list(map(float, r['orient']))
     if len(vals) != 4: raise Err('RTHS_E_LINK_DECODE', 'fe_element', 'FE_ELEMENT record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
         for v in vals:
@@ -680,7 +680,7 @@ def _v_fe_series(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]', idx)
     if v < 0.0: raise Err('RTHS_E_FE_LOAD', 'fe.time_series[].values', 'fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]', idx)
     if v > float(LIMITS['RTHS_FE_MAX_SAMPLES']): raise Err('RTHS_E_CAPACITY', 'fe.time_series[].values', 'fe.time_series[].values: must be an integer in [0, RTHS_FE_MAX_SAMPLES]', idx)
-    vals = list(map(_f, r['values']))
+    vals = list(map(float, r['values']))
     if len(vals) != int(r['count']): raise Err('RTHS_E_LINK_DECODE', 'fe_series', 'FE_SERIES record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
@@ -772,21 +772,21 @@ def _v_fe_act(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]', idx)
     if v < 1.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]', idx)
     if v > float(LIMITS['RTHS_FE_MAX_ACT_TERMS']): raise Err('RTHS_E_CAPACITY', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [1, RTHS_FE_MAX_ACT_TERMS]', idx)
-    vals = list(map(_f, r['node']))
+    vals = list(map(float, r['node']))
     if len(vals) != int(r['n_terms']): raise Err('RTHS_E_LINK_DECODE', 'fe_act', 'FE_ACT record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: not a finite number', idx)
         if v != math.floor(v): raise Err('RTHS_E_FE_NODE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]', idx)
         if v < 0.0: raise Err('RTHS_E_FE_NODE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]', idx)
         if v > float(LIMITS['RTHS_FE_MAX_NODES']): raise Err('RTHS_E_CAPACITY', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, RTHS_FE_MAX_NODES]', idx)
-    vals = list(map(_f, r['comp']))
+    vals = list(map(float, r['comp']))
     if len(vals) != int(r['n_terms']): raise Err('RTHS_E_LINK_DECODE', 'fe_act', 'FE_ACT record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'fe.actuators[].dofs', 'fe.actuators[].dofs: not a finite number', idx)
         if v != math.floor(v): raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, 2]', idx)
         if v < 0.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, 2]', idx)
         if v > 2.0: raise Err('RTHS_E_FE_ACTUATOR', 'fe.actuators[].dofs', 'fe.actuators[].dofs: must be an integer in [0, 2]', idx)
-    vals = list(map(_f, r['w']))
+    vals = list(map(float, r['w']))
     if len(vals) != int(r['n_terms']): raise Err('RTHS_E_LINK_DECODE', 'fe_act', 'FE_ACT record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000.0 and max(vals) <= 1000000.0))):
         for v in vals:
@@ -860,28 +860,28 @@ def _v_ats(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.skip', 'actuator[].ats.skip: must be an integer in [1, RTHS_MAX_ATS_WINDOW]', idx)
     if v < 1.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.skip', 'actuator[].ats.skip: must be an integer in [1, RTHS_MAX_ATS_WINDOW]', idx)
     if v > float(LIMITS['RTHS_MAX_ATS_WINDOW']): raise Err('RTHS_E_CAPACITY', 'actuator[].ats.skip', 'actuator[].ats.skip: must be an integer in [1, RTHS_MAX_ATS_WINDOW]', idx)
-    vals = list(map(_f, r['a_init']))
+    vals = list(map(float, r['a_init']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 10.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: not a finite number', idx)
             if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: must be in [0, 10]', idx)
             if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.expected_delay', 'actuator[].ats.expected_delay: must be in [0, 10]', idx)
-    vals = list(map(_f, r['a_min']))
+    vals = list(map(float, r['a_min']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 10.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: not a finite number', idx)
             if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
             if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
-    vals = list(map(_f, r['a_max']))
+    vals = list(map(float, r['a_max']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 10.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: not a finite number', idx)
             if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
             if v > 10.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].ats.a0_range', 'actuator[].ats.a0_range: must be in [0, 10]', idx)
-    vals = list(map(_f, r['mrc']))
+    vals = list(map(float, r['mrc']))
     if len(vals) != 3: raise Err('RTHS_E_LINK_DECODE', 'ats', 'ATS record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) > 0.0 and max(vals) <= 1000000.0))):
         for v in vals:
@@ -1180,7 +1180,7 @@ def _v_lti_stage(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be an integer in [1, RTHS_LTI_MAX_IO]', idx)
     if v < 1.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be an integer in [1, RTHS_LTI_MAX_IO]', idx)
     if v > float(LIMITS['RTHS_LTI_MAX_IO']): raise Err('RTHS_E_CAPACITY', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be an integer in [1, RTHS_LTI_MAX_IO]', idx)
-    vals = list(map(_f, r['src']))
+    vals = list(map(float, r['src']))
     if len(vals) != 4: raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
     for v in vals:
         if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].inputs', 'actuator[].lti.stage[].inputs: not a finite number', idx)
@@ -1256,35 +1256,35 @@ def _v_lti_stage(c, r, idx):
     if v != math.floor(v): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be an integer in [0, RTHS_LTI_MAX_STATES * RTHS_LTI_MAX_IO]', idx)
     if v < 0.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be an integer in [0, RTHS_LTI_MAX_STATES * RTHS_LTI_MAX_IO]', idx)
     if v > (float(LIMITS['RTHS_LTI_MAX_STATES']) * float(LIMITS['RTHS_LTI_MAX_IO'])): raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].L', 'actuator[].lti.stage[].L: must be an integer in [0, RTHS_LTI_MAX_STATES * RTHS_LTI_MAX_IO]', idx)
-    vals = list(map(_f, r['A']))
+    vals = list(map(float, r['A']))
     if len(vals) != int(r['na']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: not a finite number', idx)
             if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: must be in [-1e+12, 1e+12]', idx)
             if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].A', 'actuator[].lti.stage[].A: must be in [-1e+12, 1e+12]', idx)
-    vals = list(map(_f, r['B']))
+    vals = list(map(float, r['B']))
     if len(vals) != int(r['nb']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: not a finite number', idx)
             if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: must be in [-1e+12, 1e+12]', idx)
             if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].B', 'actuator[].lti.stage[].B: must be in [-1e+12, 1e+12]', idx)
-    vals = list(map(_f, r['C']))
+    vals = list(map(float, r['C']))
     if len(vals) != int(r['nc']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: not a finite number', idx)
             if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: must be in [-1e+12, 1e+12]', idx)
             if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].C', 'actuator[].lti.stage[].C: must be in [-1e+12, 1e+12]', idx)
-    vals = list(map(_f, r['D']))
+    vals = list(map(float, r['D']))
     if len(vals) != int(r['nd']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: not a finite number', idx)
             if v < -1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be in [-1e+12, 1e+12]', idx)
             if v > 1000000000000.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].lti.stage[].D', 'actuator[].lti.stage[].D: must be in [-1e+12, 1e+12]', idx)
-    vals = list(map(_f, r['L']))
+    vals = list(map(float, r['L']))
     if len(vals) != int(r['nl']): raise Err('RTHS_E_LINK_DECODE', 'lti_stage', 'LTI_STAGE record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -1000000000000.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
@@ -1320,14 +1320,14 @@ def _v_setup_act(c, r, idx):
     v = _f(r['dof'])
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].setup.dof', 'actuator[].setup.dof: not a finite number', idx)
     if v not in [0.0, 1.0, 2.0]: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.dof', 'actuator[].setup.dof: must be one of ux, uy, rz', idx)
-    vals = list(map(_f, r['base']))
+    vals = list(map(float, r['base']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'setup_act', 'SETUP_ACT record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'actuator[].setup.base', 'actuator[].setup.base: not a finite number', idx)
             if v < -100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.base', 'actuator[].setup.base: must be in [-100, 100] m', idx)
             if v > 100.0: raise Err('RTHS_E_CTL_PARAM', 'actuator[].setup.base', 'actuator[].setup.base: must be in [-100, 100] m', idx)
-    vals = list(map(_f, r['attach']))
+    vals = list(map(float, r['attach']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'setup_act', 'SETUP_ACT record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
         for v in vals:
@@ -1359,7 +1359,7 @@ def _v_safe_ind(c, r, idx):
     if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'safety.indicator.hold', 'safety.indicator.hold: not a finite number', idx)
     if v <= 0.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.hold', 'safety.indicator.hold: must be in (0, 100] s', idx)
     if v > 100.0: raise Err('RTHS_E_SAFE_PARAM', 'safety.indicator.hold', 'safety.indicator.hold: must be in (0, 100] s', idx)
-    vals = list(map(_f, r['c_exp']))
+    vals = list(map(float, r['c_exp']))
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= 0.0 and max(vals) <= 1000000000000.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'safety.indicator.specimen_damping', 'safety.indicator.specimen_damping: not a finite number', idx)
@@ -1855,14 +1855,14 @@ def _v_emu_coupled(c, r, idx):
 
 def _v_emu_coupled_act(c, r, idx):
     act = idx
-    vals = list(map(_f, r['base']))
+    vals = list(map(float, r['base']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'emu_coupled_act', 'EMU_COUPLED_ACT record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
         for v in vals:
             if not math.isfinite(v): raise Err('RTHS_E_NONFINITE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: not a finite number', idx)
             if v < -100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: must be in [-100, 100] m', idx)
             if v > 100.0: raise Err('RTHS_E_RANGE', 'emulator.actuator[].coupled.base', 'emulator.actuator[].coupled.base: must be in [-100, 100] m', idx)
-    vals = list(map(_f, r['attach']))
+    vals = list(map(float, r['attach']))
     if len(vals) != 2: raise Err('RTHS_E_LINK_DECODE', 'emu_coupled_act', 'EMU_COUPLED_ACT record shorter than its layout', idx)
     if not (all(map(math.isfinite, vals)) and (not vals or (min(vals) >= -100.0 and max(vals) <= 100.0))):
         for v in vals:

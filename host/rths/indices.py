@@ -55,46 +55,63 @@ def peak_errors(x_c, x_m):
 
 def tracking_delay(x_t, x_m, dt: float, max_lag: int = 49) -> float:
     """Benchmark J1 (ALGORITHMS.md 9.1): the lag in [0, max_lag] samples maximising
-    corr(x_m(k + lag), x_t(k)), returned in s (J1 in ms is 1000 x this).
-
-    The correlations of all lags come from one matrix product and prefix sums (of the
-    signals less their means); the best few lags are then recomputed exactly as
-    `_corr_at` (two passes, the reference) and the first lag with the largest exact
-    correlation wins, so the result is that of the lag-by-lag loop."""
+    corr(x_m(k + lag), x_t(k)), returned in s (J1 in ms is 1000 x this; resolution one
+    sample).  The result is that of the lag-by-lag loop over `_corr_at` (the reference,
+    two passes per lag), the first lag winning a tie."""
     x_t, x_m = _pair(x_t, x_m)
+    return _best_lag(x_t, x_m, max_lag) * dt
+
+
+# |r_fast - r_exact| of _lag_corr is a few n eps (centred signals, Cauchy-Schwarz bounds
+# every partial sum by the denominator); lags within this margin of the best are decided
+# by the two-pass reference.
+def _lag_margin(n: int) -> float:
+    return max(1e-9, 1e-14 * n)
+
+
+def _lag_corr(x_t, x_m, L: int):
+    """corr(x_m(k + lag), x_t(k)) of every lag 0..L at once: the signals less their means,
+    the lagged products from one correlation of x_m zero-padded by L samples with x_t
+    (np.correlate 'valid': output lag sums exactly the n - lag overlapping products), the
+    windows' sums and sums of squares from the totals less the few samples outside."""
     n = x_t.size
-    if n <= max_lag + 2:
-        raise ValueError("signal shorter than the lag window")
-    L = max_lag
     xm = x_m - x_m.mean()
     xt = x_t - x_t.mean()
-    lags = np.arange(L + 1)
-    m = (n - lags).astype(float)
-    cm = np.concatenate(([0.0], np.cumsum(xm)))
-    cm2 = np.concatenate(([0.0], np.cumsum(xm * xm)))
-    ct = np.concatenate(([0.0], np.cumsum(xt)))
-    ct2 = np.concatenate(([0.0], np.cumsum(xt * xt)))
-    sa, saa = cm[n] - cm[lags], cm2[n] - cm2[lags]       # a = xm[lag:]
-    sb, sbb = ct[n - lags], ct2[n - lags]                # b = xt[:n - lag]
-    w = np.lib.stride_tricks.sliding_window_view(xm, n - L)   # row lag: xm[lag:lag + n - L]
-    sab = w @ xt[:n - L]
-    if L:
-        j = np.arange(L)
-        idx = n - L + j[None, :] + lags[:, None]             # the tail k = n - L + j < n - lag
-        ok = idx < n
-        tail = np.where(ok, xm[np.minimum(idx, n - 1)], 0.0) * xt[n - L + j][None, :]
-        sab = sab + tail.sum(1)
+    xp = np.concatenate((xm, np.zeros(L)))
+    sab = np.correlate(xp, xt, "valid")                               # sum xp[k + lag] xt[k], k < n
+    zero = np.zeros(1)
+    head = np.concatenate((zero, np.cumsum(xm[:L])))                  # sum xm[:lag]
+    head2 = np.concatenate((zero, np.cumsum(xm[:L] * xm[:L])))
+    tl = xt[n - L:][::-1] if L else xt[:0]
+    tail = np.concatenate((zero, np.cumsum(tl)))                      # sum xt[n - lag:]
+    tail2 = np.concatenate((zero, np.cumsum(tl * tl)))
+    sa, saa = xm.sum() - head, np.dot(xm, xm) - head2                 # a = xm[lag:]
+    sb, sbb = xt.sum() - tail, np.dot(xt, xt) - tail2                 # b = xt[:n - lag]
+    m = n - np.arange(L + 1, dtype=float)
     va, vb = saa - sa * sa / m, sbb - sb * sb / m
     den = np.sqrt(np.maximum(va * vb, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(den > 0, (sab - sa * sb / m) / den, -np.inf)
-    cand = sorted(int(k) for k in np.argsort(-r, kind="stable")[:3])
+        return np.where(den > 0, (sab - sa * sb / m) / den, -np.inf)
+
+
+def _best_lag(x_t, x_m, max_lag: int) -> int:
+    n = x_t.size
+    if n <= max_lag + 2:
+        raise ValueError("signal shorter than the lag window")
+    r = _lag_corr(x_t, x_m, max_lag)
+    top = r.max()
+    if not np.isfinite(top):                 # constant signals: the loop keeps lag 0
+        cand = [lag for lag in range(max_lag + 1) if np.isfinite(r[lag])] or [0]
+    else:
+        cand = np.flatnonzero(r >= top - _lag_margin(n)).tolist()
+    if len(cand) == 1:
+        return cand[0]
     best, best_lag = -np.inf, 0
     for lag in cand:
         rr = _corr_at(x_t, x_m, lag)
         if rr > best:
             best, best_lag = rr, lag
-    return best_lag * dt
+    return best_lag
 
 
 def _corr_at(x_t, x_m, lag: int) -> float:
@@ -140,6 +157,20 @@ def benchmark_indices(x_m, x_t, dt: float, x_ref=None, x_num=None, max_lag: int 
             out["J8"] = _npk_pct(xn[:, 0], r[:, 1])
             out["J9"] = _npk_pct(xn[:, 1], r[:, 2])
     return out
+
+
+def tracking_figures(x_d, x_m, dt: float, max_lag: int = 49) -> dict:
+    """NPE and RMS (seed 001 eqs. 14-15) and benchmark J1-J3 (9.1) of one channel from one
+    pass over its arrays (the sweep's key figures): equal bit for bit to npe(x_d, x_m),
+    rms(x_d, x_m) and benchmark_indices(x_m, x_d, dt) (J3 is NPE: |x_m - x_d| = |x_d - x_m|;
+    J2's std of x_m - x_d is that of x_d - x_m, negated exactly)."""
+    x_d, x_m = _pair(x_d, x_m)
+    e = x_d - x_m
+    pk = np.max(np.abs(x_d))
+    npe_ = 100.0 * float(np.max(np.abs(e)) / pk)
+    return {"npe": npe_, "rms": 100.0 * float(np.sqrt(np.mean(e ** 2) / np.mean(x_d ** 2))),
+            "J1": 1000.0 * (_best_lag(x_d, x_m, max_lag) * dt),
+            "J2": 100.0 * float(np.std(e) / np.std(x_d)), "J3": npe_}
 
 
 def tracking_indicator(x_c, x_m) -> np.ndarray:

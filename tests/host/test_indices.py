@@ -98,3 +98,65 @@ def test_summary_keys(delayed):
     _, xt, xm = delayed
     s = ix.summary(xt, xm, DT, f_m=xm)
     assert s["J1_ms"] == pytest.approx(10.0) and abs(s["FEI_delay_s"] - TAU) < TOL_FEI_DELAY
+
+
+# ---- J1 by one correlation pass (indices._lag_corr) vs the lag-by-lag loop --------------
+def _j1_loop(x_t, x_m, max_lag=49):
+    """The reference of J1 (the first implementation, ed3767b): every lag by two passes,
+    the first lag with the largest correlation wins."""
+    n = x_t.size
+    best, best_lag = -np.inf, 0
+    for lag in range(max_lag + 1):
+        a = x_m[lag:] - x_m[lag:].mean()
+        b = x_t[:n - lag] - x_t[:n - lag].mean()
+        den = np.sqrt(np.dot(a, a) * np.dot(b, b))
+        r = np.dot(a, b) / den if den > 0 else -np.inf
+        if r > best:
+            best, best_lag = r, lag
+    return best_lag
+
+
+@pytest.mark.parametrize("k", [0, 1, 2, 7, 13, 30, 48, 49])
+def test_j1_of_a_pure_delay_of_k_samples_is_k_over_fs(k):
+    """x_m(i) = x_t(i - k) exactly (broadband signal, no leakage): J1 = k / fs."""
+    rng = np.random.default_rng(k)
+    n = 3000
+    src = np.cumsum(rng.standard_normal(n + k))        # a random walk: broadband, correlated
+    xt, xm = src[k:], src[:n]                           # xm(i) = src(i) = xt(i - k)
+    assert ix.tracking_delay(xt, xm, DT) == k * DT      # exact: k samples, one sample resolution
+    assert _j1_loop(xt, xm) == k
+
+
+def test_j1_equals_the_lag_by_lag_loop():
+    """Random signals of many kinds (noise, drift, offsets, sines with any delay, a short
+    window, a mean far from zero, a constant): the lag is the loop's, tie rule included."""
+    rng = np.random.default_rng(17)
+    t = np.arange(4000) * DT
+    cases = []
+    for s in range(60):
+        n = int(rng.integers(60, 4000))
+        tau = rng.uniform(0, 0.06)
+        f = rng.uniform(0.2, 15)
+        xt = np.sin(2 * np.pi * f * t[:n]) + rng.uniform(-5, 5) * (s % 3 == 0)
+        xm = rng.uniform(0.5, 1.5) * np.sin(2 * np.pi * f * (t[:n] - tau)) + rng.normal(0, rng.uniform(0, 2), n)
+        cases.append((xt, xm))
+        cases.append((rng.standard_normal(n), rng.standard_normal(n)))          # nothing to find
+    cases.append((np.ones(500), np.ones(500)))                                   # constant: lag 0
+    cases.append((np.ones(500), np.sin(np.arange(500.0))))
+    x = np.sin(2 * np.pi * 2 * t[:1000])
+    cases.append((x + 1e6, x + 1e6))                                             # a large offset
+    for xt, xm in cases:
+        assert ix.tracking_delay(xt, xm, DT) == _j1_loop(xt, xm) * DT
+    with pytest.raises(ValueError):
+        ix.tracking_delay(np.ones(51), np.ones(51), DT)
+
+
+def test_tracking_figures_equal_the_separate_indices_bit_for_bit(delayed):
+    """indices.tracking_figures (the sweep's one pass) = npe, rms, benchmark_indices."""
+    rng = np.random.default_rng(3)
+    _, xt, xm = delayed
+    for xd, x in [(xt, xm), (xt[:3071], xm[:3071] + rng.normal(0, 0.01, 3071)),
+                  (rng.standard_normal(500), rng.standard_normal(500))]:
+        t = ix.tracking_figures(xd, x, DT)
+        j = ix.benchmark_indices(x, xd, DT)
+        assert t == {"npe": ix.npe(xd, x), "rms": ix.rms(xd, x), "J1": j["J1"], "J2": j["J2"], "J3": j["J3"]}

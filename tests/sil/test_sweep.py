@@ -378,20 +378,22 @@ def test_driver_killed_keeps_finished_cases(cluster, tmp_path):
     """SIGKILL of the `rths sweep` process mid-sweep: every case it had written survives,
     the rerun computes exactly the others."""
     import pyarrow.parquet as pq
-    p = write_sweep(tmp_path, dur="4 s")
+    # 8 s cases (~20 ms each): the first parts come ~0.1 s before the end (the last tasks
+    # are the small ones, batch_sizes), time enough to kill the driver between the two
+    p = write_sweep(tmp_path, dur="8 s")
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT / "host"), RTHS_GM_DIR=str(GM_DIR))
     drv = subprocess.Popen([sys.executable, "-m", "rths.cli", "sweep", str(p), "--scheduler", cluster,
                             "--quiet", "--no-plots", "--out", str(out)], env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     t0 = time.time()
-    while time.time() - t0 < 60 and drv.poll() is None and len(list(out.glob("parts/part-*.parquet"))) < 4:
-        time.sleep(0.005)
+    while time.time() - t0 < 60 and drv.poll() is None and len(list(out.glob("parts/part-*.parquet"))) < 2:
+        time.sleep(0.002)
     drv.kill()
     drv.wait(10)
     assert not (out / "results.parquet").exists()            # it did not get to the end
     kept = {cid for f in out.glob("parts/part-*.parquet") for cid in pq.read_table(f).column("case_id").to_pylist()}
-    assert 4 <= len(kept) < 20
+    assert 2 <= len(kept) < 20
     r = S.run_sweep(S.load_sweep(p, out=out), scheduler=cluster, progress=False, plots=False,
                     trace_dir=str(tmp_path))
     ran = {t[1] for t in trace(tmp_path) if t[0] == "start"}
@@ -507,5 +509,18 @@ uniform = ["0 ms", "8 ms"]
         assert desc.emulator["actuator"][0]["delay"] == f"{c.params['delay']!r} s"
     pl = S.build_plan(sw, proof=sw.validated)
     assert not pl.full and pl.proven == 5
-    from rths.sweep.execute import BATCH_MAX
-    assert S.batch_size(5, 2) == 1 and S.batch_size(1000, 2) == BATCH_MAX
+
+
+def test_batch_sizes_guided():
+    """Cases per task: decreasing, the cases left / (2 x workers) within [2, 32] (1 when a
+    sweep is too small to give every worker a task of 2), summing to the sweep."""
+    from rths.sweep.execute import BATCH_MAX, BATCH_MIN, batch_sizes
+    assert BATCH_MAX == 32 and BATCH_MIN == 2
+    assert batch_sizes(320, 2) == [32] * 7 + [24, 18, 14, 10, 8, 6, 4, 3, 3, 2, 2, 2]
+    assert batch_sizes(20, 2) == [5, 4, 3, 2, 2, 2, 2]
+    assert batch_sizes(5, 2) == [2, 1, 1, 1] and batch_sizes(3, 4) == [1, 1, 1]
+    for n, w in [(1, 1), (7, 3), (320, 1), (1000, 2), (12345, 64)]:
+        b = batch_sizes(n, w)
+        assert sum(b) == n and b == sorted(b, reverse=True) and max(b) <= BATCH_MAX
+        assert S.batch_size(n, w) == b[0]
+    assert batch_sizes(0, 2) == [] and S.batch_size(0, 2) == 1

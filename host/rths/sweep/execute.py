@@ -52,15 +52,29 @@ def run_cases(packed_plan: bytes, token: str, items, base_data: dict, base_path:
     return out
 
 
-def _task(packed_plan: bytes, token: str, packed_cases: bytes, trace_dir) -> list:
+def _task(packed_plan: bytes, token: str, packed_cases: bytes, trace_dir) -> dict:
     """The Dask task: run_cases with its cases pickled into one bytes argument (Dask then
-    need not walk thousands of nested override values looking for task keys)."""
+    need not walk thousands of nested override values looking for task keys); returns the
+    figures as columns (`_columns`): one numpy array per number column, one list per
+    string column, a few hundred bytes per case to pickle instead of a dict each."""
     items, base_data, base_path = pickle.loads(packed_cases)
-    return run_cases(packed_plan, token, items, base_data, base_path, trace_dir)
+    return _columns(run_cases(packed_plan, token, items, base_data, base_path, trace_dir))
+
+
+def _columns(figs: list) -> dict:
+    """FIGURES of several cases as columns: float64/int64/bool numpy arrays, string lists."""
+    import numpy as np
+    out = {}
+    for k, (t, _) in FIGURES.items():
+        col = [f[k] for f in figs]
+        out[k] = col if t == "string" else np.array(col, dtype=_NP[t])
+    return out
+
+
+_NP = {"float64": "float64", "int64": "int64", "bool": "bool"}
 
 
 def _run_one(prepare, case: str, trace_dir) -> dict:
-    import socket
     from .. import sil
     _tune_malloc()
     t0 = time.perf_counter()
@@ -80,12 +94,22 @@ def _run_one(prepare, case: str, trace_dir) -> dict:
     except Exception as e:  # a bug or bad input of this case: recorded, the sweep goes on
         fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
     fig["case_s"] = time.perf_counter() - t0
-    fig["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    fig["worker"] = _worker_name()
     _trace(trace_dir, "end", case)
     return fig
 
 
 _MALLOC_TUNED = False
+_WORKER = None
+
+
+def _worker_name() -> str:
+    """host:pid of this process (looked up once per process)."""
+    global _WORKER
+    if _WORKER is None or not _WORKER.endswith(f":{os.getpid()}"):   # a forked child: anew
+        import socket
+        _WORKER = f"{socket.gethostname()}:{os.getpid()}"
+    return _WORKER
 
 
 def _tune_malloc():
@@ -128,14 +152,28 @@ def schema(sw: Sweep):
     return pa.schema(cols, metadata={b"rths.sweep": json.dumps({"name": sw.name, "base_sha": sw.base_sha}).encode()})
 
 
-def _write_part(sw: Sweep, rows):
+def _part_table(sch, sw: Sweep, done):
+    """The Arrow table of finished cases from their figure columns: done = [(cases,
+    columns)] (columns as `_columns` returns them).  Equal to pa.Table.from_pylist of the
+    rows {case_id, case_index, params..., figures...} with the same schema."""
+    import numpy as np
     import pyarrow as pa
+    cases = [c for chunk, _ in done for c in chunk]
+    cols = {"case_id": [c.id for c in cases], "case_index": [c.index for c in cases]}
+    for ax in sw.axes:
+        cols[ax.name] = [c.params[ax.name] for c in cases]
+    for k, (t, _) in FIGURES.items():
+        parts = [cl[k] for _, cl in done]
+        cols[k] = [x for p in parts for x in p] if t == "string" else np.concatenate(parts)
+    return pa.Table.from_arrays([pa.array(cols[f.name], type=f.type) for f in sch], schema=sch)
+
+
+def _write_part(sw: Sweep, tbl):
+    """One part file (atomic: temporary name, fsync, rename) of a table of finished cases."""
     import pyarrow.parquet as pq
     parts = sw.out / "parts"
     parts.mkdir(parents=True, exist_ok=True)
-    sch = schema(sw)
-    tbl = pa.Table.from_pylist(rows, schema=sch)
-    name = f"part-{time.time_ns():020d}-{os.getpid()}-{rows[0]['case_id']}.parquet"
+    name = f"part-{time.time_ns():020d}-{os.getpid()}-{tbl.column('case_id')[0].as_py()}.parquet"
     tmp = parts / f".{name}.tmp"
     pq.write_table(tbl, tmp)
     with open(tmp, "rb") as fh:
@@ -150,10 +188,16 @@ def read_results(out) -> "pyarrow.Table":
     parts = sorted(Path(out, "parts").glob("part-*.parquet"))
     if not parts:
         return None
-    tbl = pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
+    return _last_rows(pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default"))
+
+
+def _last_rows(tbl):
+    """The last row of each case id of `tbl` (rows in write order), sorted by case index."""
+    import pyarrow as pa
     ids = tbl.column("case_id").to_pylist()
     last = {cid: i for i, cid in enumerate(ids)}
-    keep = sorted(last.values(), key=lambda i: tbl.column("case_index")[i].as_py())
+    index = tbl.column("case_index").to_pylist()
+    keep = sorted(last.values(), key=index.__getitem__)
     return tbl.take(pa.array(keep, type=pa.int64()))
 
 
@@ -167,10 +211,12 @@ def _manifest(sw: Sweep):
                              f"{old.get('base_sha', '?')[:12]}): the base file changed since; use another "
                              "--out or --restart")
     doc = {"name": sw.name, "sweep": str(sw.path), "base": str(sw.base_path), "base_sha": sw.base_sha,
-           "mode": sw.mode, "axes": [{"name": a.name, "kind": a.kind} for a in sw.axes],
-           "cases": [{"id": c.id, "index": c.index, "params": c.params, "ops": c.ops} for c in sw.cases]}
+           "mode": sw.mode, "axes": [{"name": a.name, "kind": a.kind} for a in sw.axes]}
+    # one case per line, each by json's C encoder (indent= takes the pure-Python one: 0.2 ms a case)
+    enc = json.JSONEncoder(default=str).encode
+    cases = ",\n".join(enc({"id": c.id, "index": c.index, "params": c.params, "ops": c.ops}) for c in sw.cases)
     tmp = m.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(doc, indent=1, default=str))
+    tmp.write_text(json.dumps(doc, indent=1, default=str)[:-2] + ',\n "cases": [\n' + cases + "\n ]\n}\n")
     os.replace(tmp, m)
 
 
@@ -210,18 +256,17 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
                 done.add(cid)
     todo = [c for c in sw.cases if c.id not in done]
     n_run = 0
+    new = []                 # tables of the parts written by this call
     pl = None
     if todo:
         pl = plan or sw.plan or build_plan(sw, proof=sw.validated)
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, as_completed
         cluster = own = None
         if client is None:
             if scheduler:
                 client = own = Client(scheduler, timeout="20s")
             else:
-                n = n_workers or os.cpu_count() or 1
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=40)
+                cluster = local_cluster(n_workers)
                 client = own = Client(cluster)
         try:
             bar = bar_for(len(sw.cases), initial=len(sw.cases) - len(todo), unit="case",
@@ -232,37 +277,45 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
             packed = pack(pl)
             token = os.urandom(4).hex()  # fresh keys: never attach to a dead driver's tasks
             nw = max(1, len(client.scheduler_info().get("workers", {})) or 1)
-            per = batch_size(len(todo), nw)
             futs = {}
-            for k in range(0, len(todo), per):
+            k = 0
+            for per in batch_sizes(len(todo), nw):
                 chunk = todo[k:k + per]
+                k += per
                 items = [(c.id, c.axis_ops, c.ops) for c in chunk]
                 cases = pickle.dumps((items, sw.base_data, str(sw.base_path)), protocol=pickle.HIGHEST_PROTOCOL)
                 f = client.submit(_task, packed, token, cases, trace_dir, key=f"rths-cases-{chunk[0].id}-{len(chunk)}-{token}",
                                   pure=False)
                 futs[f.key] = (chunk, f)
+            sch = schema(sw)
             for batch in as_completed([f for _, f in futs.values()]).batches():
-                rows = []
+                fin = []
                 for fut in batch:
-                    chunk = futs[fut.key][0]
+                    chunk = futs.pop(fut.key)[0]
                     try:
-                        figs = fut.result()
+                        cols = fut.result()
                     except Exception as e:   # e.g. KilledWorker: the cases crashed their workers
                         fig = _blank_figures()
                         fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
-                        figs = [dict(fig) for _ in chunk]
-                    rows += [{"case_id": c.id, "case_index": c.index, **c.params, **fig}
-                             for c, fig in zip(chunk, figs)]
-                _write_part(sw, rows)        # one Parquet write per batch of finished tasks
-                n_run += len(rows)
-                bar.update(len(rows))
+                        cols = _columns([fig] * len(chunk))
+                    fin.append((chunk, cols))
+                tbl = _part_table(sch, sw, fin)
+                _write_part(sw, tbl)         # one Parquet write per batch of finished tasks
+                new.append(tbl)
+                n_run += tbl.num_rows
+                bar.update(tbl.num_rows)
             bar.close()
         finally:
             if own is not None:
                 own.close()
             if cluster is not None:
                 cluster.close()
-    table = read_results(sw.out)
+    # the whole table: the parts found at the start and those written here, as read_results
+    # would read them back (last row per case id, in case order)
+    tabs = ([prev] if prev is not None else []) + new
+    table = (_last_rows(tabs[0] if len(tabs) == 1 else
+                        __import__("pyarrow").concat_tables(tabs, promote_options="default"))
+             if tabs else None)
     if table is not None:
         import pyarrow.parquet as pq
         tmp = sw.out / ".results.parquet.tmp"
@@ -274,13 +327,43 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
                        plan=pl)
 
 
-BATCH_MAX = 16     # cases per Dask task at most
+# worker processes of a LocalCluster: one thread each, and no BLAS / OpenMP thread pools
+# (the SIL run is serial; numpy's few vector operations per case gain nothing from them)
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+def local_cluster(n_workers: int | None = None):
+    """The LocalCluster of `rths sweep` without --scheduler: n_workers (default: the
+    cores) worker processes, one thread each, WORKER_ENV set in each."""
+    from distributed import LocalCluster
+    return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                        dashboard_address=":0", silence_logs=40, env=dict(WORKER_ENV))
+
+
+BATCH_MAX = 32     # cases per Dask task at most
+BATCH_MIN = 2      # ... and at least (the last tasks of a large sweep)
+TASKS_PER_WORKER = 2   # the next task's size: the cases left / (this x workers)
+
+
+def batch_sizes(n_cases: int, n_workers: int) -> list:
+    """Cases per task, in submission order: decreasing (guided self-scheduling), each the
+    cases left / (TASKS_PER_WORKER x workers) within [BATCH_MIN, BATCH_MAX] (BATCH_MIN 1 for
+    a sweep of fewer than BATCH_MIN tasks per share: every worker gets one).  Large tasks
+    first keep Dask's per-task cost and the number of Parquet parts small; small tasks
+    last leave little for one worker to finish while the others idle (a lost worker costs
+    at most its task: BATCH_MAX cases).  Sums to n_cases."""
+    out, left = [], n_cases
+    d = TASKS_PER_WORKER * max(1, n_workers)
+    lo = BATCH_MIN if n_cases >= BATCH_MIN * d else 1
+    while left > 0:
+        k = min(left, max(lo, min(BATCH_MAX, -(-left // d))))
+        out.append(k)
+        left -= k
+    return out
 
 
 def batch_size(n_cases: int, n_workers: int) -> int:
-    """Cases per task: about 4 tasks per worker (a lost worker costs little, the last
-    tasks balance), at most BATCH_MAX."""
-    return max(1, min(BATCH_MAX, -(-n_cases // (4 * max(1, n_workers)))))
+    """The largest task of a sweep of n_cases on n_workers (batch_sizes)."""
+    return max(batch_sizes(n_cases, n_workers), default=1)
 
 
 def run_serial(sw: Sweep, trace_dir=None):

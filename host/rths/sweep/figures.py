@@ -32,47 +32,56 @@ FIGURES = {
 }
 
 
-def _blank_figures() -> dict:
-    return {k: (float("nan") if t == "float64" else 0 if t == "int64" else "" if t == "string" else False)
-            for k, (t, _) in FIGURES.items()}
+_BLANK = {k: (float("nan") if t == "float64" else 0 if t == "int64" else "" if t == "string" else False)
+          for k, (t, _) in FIGURES.items()}
 
+
+def _blank_figures() -> dict:
+    return dict(_BLANK)
 
 
 def key_figures(out: dict, desc) -> dict:
-    """Key figures (FIGURES) of one SIL run."""
+    """Key figures (FIGURES) of one SIL run: each array reduced once, the tracking figures
+    by rths.indices.tracking_figures (equal bit for bit to npe, rms, benchmark_indices)."""
     from .. import indices
-    fig = _blank_figures()
+    fig = dict(_BLANK)
     fig["final_state"] = out["final_state"]
     run = out["state"] == RUNNING
-    fig["n_running"] = int(run.sum())
+    nrun = int(np.count_nonzero(run))
+    fig["n_running"] = nrun
     fault = out["fault"]
-    nz = np.flatnonzero(fault != 0)
+    nz = np.flatnonzero(fault)
     if nz.size:
         fig["fault"] = int(fault[nz[0]])
         fig["fault_t"] = float(out["t"][nz[0]])
     nmon = len(desc.monitor)
-    if run.sum() >= 2:
-        u = np.stack([out[f"mon{i}"][run] for i in range(nmon)], 1)
-        finite = bool(np.all(np.isfinite(u)))
-        below = np.zeros(u.shape[0])
+    finite = False
+    if nrun >= 2:
+        idx = np.flatnonzero(run)
+        # RUNNING is one stretch of ticks in every run that gets there: a slice, no copy
+        sel = slice(int(idx[0]), int(idx[-1]) + 1) if idx[-1] - idx[0] == nrun - 1 else run
+        finite = True
+        below = None
+        drift = []
         for i in range(nmon):
-            fig[f"peak_u_{i + 1}"] = float(np.max(np.abs(u[:, i])))
-            fig[f"peak_drift_{i + 1}"] = float(np.max(np.abs(u[:, i] - below)))
-            below = u[:, i]
-        fig["max_drift"] = max(fig[f"peak_drift_{i + 1}"] for i in range(nmon)) if nmon else float("nan")
-        xd, xm, fig["xd_source"] = _desired(out, desc, run)
-        if np.all(np.isfinite(xd)) and np.all(np.isfinite(xm)) and np.max(np.abs(xd)) > 0:
-            fig["npe"] = indices.npe(xd, xm)
-            fig["rms"] = indices.rms(xd, xm)
-            j = indices.benchmark_indices(xm, xd, 1.0 / out["rate_hz"])
-            fig["J1"], fig["J2"], fig["J3"] = j["J1"], j["J2"], j["J3"]
-    else:
-        finite = False
+            u = out[f"mon{i}"][sel]
+            finite = finite and bool(np.isfinite(u).all())
+            fig[f"peak_u_{i + 1}"] = float(np.max(np.abs(u)))
+            fig[f"peak_drift_{i + 1}"] = (fig[f"peak_u_{i + 1}"] if below is None
+                                          else float(np.max(np.abs(u - below))))
+            drift.append(fig[f"peak_drift_{i + 1}"])
+            below = u
+        fig["max_drift"] = max(drift) if nmon else float("nan")
+        xd, xm, fig["xd_source"] = _desired(out, desc, run, idx)
+        if np.isfinite(xd).all() and np.isfinite(xm).all() and np.max(np.abs(xd)) > 0:
+            t = indices.tracking_figures(xd, xm, 1.0 / out["rate_hz"])
+            fig["npe"], fig["rms"] = t["npe"], t["rms"]
+            fig["J1"], fig["J2"], fig["J3"] = t["J1"], t["J2"], t["J3"]
     fig["stable"] = bool(out["final_state"] == "DONE" and fig["fault"] == 0 and finite)
     return fig
 
 
-def _desired(out: dict, desc, run):
+def _desired(out: dict, desc, run, idx=None):
     """(x_d, x_m, source) of actuator 0 over RUNNING.  x_d is the integrator's actuator
     displacement before compensation: u_j - u_i of the actuator's DOFs from the monitored
     channels (mon[k+1] is the displacement the integrator committed for tick k: equal to
@@ -81,11 +90,13 @@ def _desired(out: dict, desc, run):
     target, so the errors then measure the command tracking)."""
     a = desc.actuators[0]
     i, j = a["dof_i"], a["dof_j"]
-    idx = np.flatnonzero(run)
+    if idx is None:
+        idx = np.flatnonzero(run)
     contiguous = idx.size >= 2 and idx[-1] - idx[0] == idx.size - 1 and idx[-1] + 1 < out["t"].size
     if desc.n_sub == 1 and j in desc.monitor and (i < 0 or i in desc.monitor) and contiguous:
         u = out[f"mon{desc.monitor.index(j)}"]
         if i >= 0:
             u = u - out[f"mon{desc.monitor.index(i)}"]
-        return a["disp_scale"] * u[idx + 1], out["act0.disp"][idx], "mon"
+        k0, k1 = int(idx[0]), int(idx[-1]) + 1          # contiguous: slices, not fancy indexing
+        return a["disp_scale"] * u[k0 + 1:k1 + 1], out["act0.disp"][k0:k1], "mon"
     return out["act0.target"][run], out["act0.disp"][run], "target"

@@ -47,6 +47,10 @@ class Plan:
     patches: list = field(default_factory=list)       # per axis: value key -> patch
     per_case_axes: list = field(default_factory=list)  # axes compiled per case
     proven: int = 0                 # cases whose plan blob equalled their whole compile
+    # (record, index, (axis, value key) of the axes patching it) -> framed bytes: a record's
+    # bytes depend only on the patches of the axes that touch it (filled as cases are
+    # encoded, in each process; not shipped: pack() sends it empty)
+    frame_cache: dict = field(default_factory=dict)
 
 
 # ---- records as units ------------------------------------------------------------------
@@ -164,9 +168,15 @@ def frames(cfg: dict) -> dict:
     return out
 
 
-def encode(cfg: dict, base_frames: dict, changed: set) -> bytes:
+FRAME_CACHE_MAX = 4096   # record frames kept per plan and process
+
+
+def encode(cfg: dict, base_frames: dict, changed, cache: dict | None = None) -> bytes:
     """The blob of cfg, byte for byte rths.schema.encode(cfg): the records in `changed`
-    are encoded anew, every other one is the base's bytes."""
+    are encoded anew (or taken from `cache`), every other one is the base's bytes.
+    changed: a set of (record, index), or a dict (record, index) -> a tag naming the
+    values of that record (case_config: the axis values patching it) under which its
+    frame is cached."""
     body = []
     nrec = 0
     for r in schema.S.RECORDS:
@@ -182,10 +192,17 @@ def encode(cfg: dict, base_frames: dict, changed: set) -> bytes:
             keys = [(LIST, v)]
         for idx, x in keys:
             k = (name, idx)
-            b = base_frames.get(k) if k not in changed else None
+            if k not in changed:
+                b = base_frames.get(k)
+                ck = None
+            else:
+                ck = (k, changed[k]) if cache is not None and isinstance(changed, dict) else None
+                b = cache.get(ck) if ck is not None else None
             if b is None:
                 b = (b"".join(_frame(name, None, y) for y in x) if idx == LIST
                      else _frame(name, None if idx is ONE else idx, x))
+                if ck is not None and len(cache) < FRAME_CACHE_MAX:
+                    cache[ck] = b
             body.append(b)
             nrec += len(x) if idx == LIST else 1
     body = b"".join(body)
@@ -269,13 +286,15 @@ def case_config(plan: Plan, axis_ops):
     """(blob, info) of a case from the plan: patches composed, validated (the generated
     validator; ConfigError names the TOML key), encoded.  info: what the key figures need
     (duration, n_sub, monitor, actuators[0] DOFs and scale), from the records."""
-    ps = [plan.patches[ai][value_key(ops)] for ai, ops in enumerate(axis_ops)]
+    vks = [value_key(ops) for ops in axis_ops]
+    ps = [plan.patches[ai][vk] for ai, vk in enumerate(vks)]
     cfg = compose(plan.base_cfg, ps)
     schema.validate(cfg)
-    changed = set()
-    for p in ps:
-        changed |= set(p)
-    blob = encode(cfg, plan.base_frames, changed)
+    changed = {}
+    for ai, p in enumerate(ps):
+        for k in p:
+            changed[k] = changed.get(k, ()) + ((ai, vks[ai]),)
+    blob = encode(cfg, plan.base_frames, changed, plan.frame_cache)
     return blob, info_of(cfg)
 
 
@@ -296,7 +315,8 @@ _CACHE: dict = {}
 
 
 def pack(plan: Plan) -> bytes:
-    return pickle.dumps(plan, protocol=pickle.HIGHEST_PROTOCOL)
+    from dataclasses import replace
+    return pickle.dumps(replace(plan, frame_cache={}), protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def cached(token: str, packed: bytes) -> Plan:
