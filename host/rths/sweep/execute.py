@@ -25,7 +25,7 @@ def run_case(base_data: dict, base_path: str, ops, case: str = "", trace_dir: st
     exception ERROR (with the message in 'error'); a dying process is Dask's to retry."""
     def prepare():
         return case_blob(base_data, Path(base_path), ops)
-    return _run_one(prepare, case, trace_dir)
+    return _run_batch([(case, prepare)], trace_dir)[0]
 
 
 def run_cases(packed_plan: bytes, token: str, items, base_data: dict, base_path: str,
@@ -36,7 +36,7 @@ def run_cases(packed_plan: bytes, token: str, items, base_data: dict, base_path:
     compiled whole like run_case.  Returns the key figures of every case, in order."""
     from . import plan as P
     pl = P.cached(token, packed_plan)
-    out = []
+    jobs = []
     for cid, axis_ops, ops in items:
         if pl.full:
             def prepare(ops=ops):
@@ -48,8 +48,78 @@ def run_cases(packed_plan: bytes, token: str, items, base_data: dict, base_path:
                 except ConfigErrorT as e:   # what the whole compile says: TestFileError
                     raise SweepError(f"case: {e}") from None
                 return info, blob
-        out.append(_run_one(prepare, cid, trace_dir))
-    return out
+        jobs.append((cid, prepare))
+    return _run_batch(jobs, trace_dir)
+
+
+HOLD_BYTES = 32 << 20   # SIL outputs held for their figures at once (run_cases' phases)
+
+
+def _run_batch(jobs, trace_dir) -> list:
+    """Cases in three phases: every blob (patch or compile: Python), the SIL runs back to
+    back, then the key figures of the runs held (at most HOLD_BYTES of channels at once:
+    more waits for its figures).  Each phase runs warm in the caches; run after run, a
+    case's Python part interleaved with the runs it was ~1.8x slower (every run sweeps the
+    caches).  Per case: sil_s the run, case_s the sum of its own three parts."""
+    from .. import sil
+    _tune_malloc()
+    figs, ready = [], []
+    for case, prepare in jobs:
+        t0 = time.perf_counter()
+        fig = _blank_figures()
+        try:
+            desc, blob = prepare()
+        except Exception as e:  # a bug or bad input of this case: recorded, the sweep goes on
+            fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
+            desc = blob = None
+        fig["case_s"] = time.perf_counter() - t0
+        fig["worker"] = _worker_name()
+        figs.append(fig)
+        ready.append((case, desc, blob))
+    held, nbytes = [], 0
+    for k, (case, desc, blob) in enumerate(ready):
+        if blob is None:
+            continue
+        fig = figs[k]
+        _trace(trace_dir, "start", case)
+        t1 = time.perf_counter()
+        try:
+            out = sil.run_blob(blob, duration_hint=desc.duration + 60.0)
+        except sil.SilError as e:
+            fig.update(final_state="REJECTED", error=str(e))
+            out = None
+        except Exception as e:
+            fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
+            out = None
+        t2 = time.perf_counter()
+        _trace(trace_dir, "end", case)
+        fig["case_s"] += t2 - t1
+        if out is None:
+            continue
+        fig["sil_s"] = t2 - t1
+        held.append((fig, out, desc))
+        nbytes += sum(v.nbytes for v in out.values() if hasattr(v, "nbytes"))
+        if nbytes > HOLD_BYTES:
+            _figures(held)
+            held, nbytes = [], 0
+    _figures(held)
+    return figs
+
+
+_OWN = ("sil_s", "case_s", "worker")
+
+
+def _figures(held):
+    for fig, out, desc in held:
+        t = time.perf_counter()
+        try:
+            kf = key_figures(out, desc)
+            for k in _OWN:                 # this module's columns, not the run's figures
+                del kf[k]
+            fig.update(kf)
+        except Exception as e:
+            fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
+        fig["case_s"] += time.perf_counter() - t
 
 
 def _task(packed_plan: bytes, token: str, packed_cases: bytes, trace_dir) -> dict:
@@ -72,31 +142,6 @@ def _columns(figs: list) -> dict:
 
 
 _NP = {"float64": "float64", "int64": "int64", "bool": "bool"}
-
-
-def _run_one(prepare, case: str, trace_dir) -> dict:
-    from .. import sil
-    _tune_malloc()
-    t0 = time.perf_counter()
-    _trace(trace_dir, "start", case)
-    fig = _blank_figures()
-    try:
-        desc, blob = prepare()
-        t1 = time.perf_counter()
-        try:
-            out = sil.run_blob(blob, duration_hint=desc.duration + 60.0)
-        except sil.SilError as e:
-            fig.update(final_state="REJECTED", error=str(e))
-        else:
-            t2 = time.perf_counter()
-            fig.update(key_figures(out, desc))
-            fig["sil_s"] = t2 - t1
-    except Exception as e:  # a bug or bad input of this case: recorded, the sweep goes on
-        fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
-    fig["case_s"] = time.perf_counter() - t0
-    fig["worker"] = _worker_name()
-    _trace(trace_dir, "end", case)
-    return fig
 
 
 _MALLOC_TUNED = False

@@ -26,7 +26,7 @@ FIGURES = {
     "J3": ("float64", "benchmark J3 normalized peak tracking error, %"),
     "n_running": ("int64", "ticks in RUNNING"),
     "sil_s": ("float64", "wall time of the SIL run, s"),
-    "case_s": ("float64", "wall time of the whole case (parse, compile, run, figures), s"),
+    "case_s": ("float64", "wall time of the whole case: its blob (patch or compile), run and figures, s"),
     "worker": ("string", "host:pid of the worker process"),
     "error": ("string", "error message (REJECTED / ERROR), else empty"),
 }
