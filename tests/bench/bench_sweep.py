@@ -1,12 +1,16 @@
 """Benchmark of `rths sweep` (host/rths/sweep/): the per-case overhead over a bare SIL run
 and cases per second on 1 and 2 Dask worker processes.  Prints the markdown section
-"Sweeps" (make bench collects it into docs/benchmarks.md).  About 30 s on a 2-core VM.
+"Sweeps" (make bench collects it into docs/benchmarks.md).  About 40 s on a 2-core VM.
 
 The bare run is `sil.run_blob` of a compiled blob in this process.  The sweep runs on a
-LocalCluster of worker processes (1 thread each): the plan (rths.sweep.plan: the base
-compiled once, each case's axis values patched, validated and encoded), several cases
-per task, one Parquet part per batch.  Overhead per case = sweep wall / cases - bare run.
-The machine is shared: the load average is printed beside the numbers."""
+LocalCluster of worker processes (1 thread each; rths.sweep.execute.local_cluster): the
+plan (rths.sweep.plan: the base compiled once, each case's axis values patched, validated
+and encoded), several cases per task, one Parquet part per batch.  Sweeps on 1 and on 2
+workers alternate (1, 2, 1, 2, ...; a fresh cluster each, warmed before), each 1-worker
+sweep right after REPEAT_BARE bare runs, so that a change of the machine's load hits both
+sides of each ratio alike.  Per sweep the table lists the CPU the rest of the machine used
+meanwhile ("others": the cores' busy time from /proc/stat less this process's and the
+workers'), the measure of how shared the run was.  The best sweep of each counts."""
 import os
 import statistics
 import sys
@@ -18,7 +22,8 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "host"))
 
 N_BARE = 15
-REPEAT = 3            # sweeps per worker count: the best wall counts (the machine is shared)
+REPEAT = 4            # sweeps per worker count, alternating: the best wall counts
+REPEAT_BARE = 15      # bare runs just before each 1-worker sweep (their median)
 
 SWEEP = """
 [sweep]
@@ -35,9 +40,32 @@ kind = "delay"
 linspace = ["0 ms", "14 ms", 64]
 """
 
-
 def load():
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def _busy_s():
+    """CPU seconds the machine's cores spent busy so far (/proc/stat; None elsewhere)."""
+    try:
+        with open("/proc/stat") as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    idle = v[3] + (v[4] if len(v) > 4 else 0)
+    return (sum(v[:8]) - idle) / os.sysconf("SC_CLK_TCK")
+
+
+def _cpu_s(pids):
+    """CPU seconds (user + system, children included) of the processes pids."""
+    import psutil
+    t = 0.0
+    for pid in pids:
+        try:
+            c = psutil.Process(pid).cpu_times()
+            t += c.user + c.system + c.children_user + c.children_system
+        except psutil.Error:
+            pass
+    return t
 
 
 def main():
@@ -50,7 +78,7 @@ def main():
     if gm is None:
         print("(skipped: shared ground motions not found; set RTHS_GM_DIR)")
         return 0
-    from distributed import Client, LocalCluster
+    from distributed import Client
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     p = tmp / "bench.toml"
     p.write_text(SWEEP.format(base=ROOT / "hil" / "scenarios" / "sweep_base_sdof.toml",
@@ -81,34 +109,51 @@ def main():
     t_patch = statistics.median(f["case_s"] - f["sil_s"] for f in figs)
     t_silw = statistics.median(f["sil_s"] for f in figs)
 
-    rows = []
-    for nw in (1, 2):
-        t = time.perf_counter()
-        cluster = LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=40)
-        client = Client(cluster)
-        t_start = time.perf_counter() - t
-        try:
-            # warm the workers (imports, the SIL library, buffers): once per process
-            client.run(S.run_cases, pk, "warm", items[:1], sw.base_data, str(sw.base_path))
-            walls = []
-            for _ in range(REPEAT):
+    # one cluster at a time: a second LocalCluster in this process delays the first one's
+    # results (measured: 0.1-0.2 s at the end of every sweep)
+    runs = {1: [], 2: []}
+    starts = {1: [], 2: []}
+    info = {}
+    for _ in range(REPEAT):
+        for nw in (1, 2):
+            t = time.perf_counter()
+            cluster = S.local_cluster(nw)
+            client = Client(cluster)
+            starts[nw].append(time.perf_counter() - t)
+            try:
+                # warm the workers (imports, the SIL library, buffers): once per process
+                client.run(S.run_cases, pk, "warm", items[:2], sw.base_data, str(sw.base_path))
+                pids = list(client.run(os.getpid).values()) + [os.getpid()]
+                env = client.run(lambda: (os.environ.get("OPENBLAS_NUM_THREADS"), os.environ.get("OMP_NUM_THREADS")))
+                info[nw] = (set(env.values()), {w["nthreads"] for w in client.scheduler_info()["workers"].values()})
+                bare_now = None
+                if nw == 1:
+                    bb = []
+                    for _ in range(REPEAT_BARE):
+                        t = time.perf_counter()
+                        sil.run_blob(blob, duration_hint=desc.duration + 60.0)
+                        bb.append(time.perf_counter() - t)
+                    bare_now = statistics.median(bb)
+                la, b0, c0 = os.getloadavg()[0], _busy_s(), _cpu_s(pids)
                 r = S.run_sweep(sw, client=client, progress=False, restart=True, plots=False)
-                assert r.n_run == n and not r.plan.full
-                cs, ss = r.table.column("case_s").to_pylist(), r.table.column("sil_s").to_pylist()
-                # the same sweep's own split: worker time around the SIL run + the wall no case used
-                own = statistics.median(c - x for c, x in zip(cs, ss)) + max(0.0, r.wall_s - sum(cs) / nw) / n
-                walls.append((r.wall_s, own))
-            in_worker = statistics.median(r.table.column("sil_s").to_pylist())
-            wall, own = min(walls)
-        finally:
-            client.close()
-            cluster.close()
-        rows.append((nw, t_start, wall, n / wall, in_worker, own))
-    w1 = rows[0][2] / n
+                b1, c1 = _busy_s(), _cpu_s(pids)
+            finally:
+                client.close()
+                cluster.close()
+            assert r.n_run == n and not r.plan.full
+            cs, ss = r.table.column("case_s").to_pylist(), r.table.column("sil_s").to_pylist()
+            # the same sweep's own split: worker time around the SIL run + the wall no case used
+            own = statistics.median(c - x for c, x in zip(cs, ss)) + max(0.0, r.wall_s - sum(cs) / nw) / n
+            others = (max(0.0, (b1 - b0) - (c1 - c0)) / (r.wall_s * (os.cpu_count() or 1))
+                      if b0 is not None else float("nan"))
+            runs[nw].append(dict(wall=r.wall_s, own=own, sil=statistics.median(ss), bare=bare_now,
+                                 others=others, load=la, ours=(c1 - c0) / r.wall_s))
+    best = {nw: min(runs[nw], key=lambda x: x["wall"]) for nw in (1, 2)}
+    w1 = best[1]["wall"] / n
     print(f"{n} cases (SDOF, 3 s of El Centro at 1024 Hz, KR-alpha, 5 periods x 64 delays 0-14 ms); "
           f"load average (1, 5, 15 min) {load0} at the start, {load()} at the end, on "
-          f"{os.cpu_count()} cores (shared machine: other engineers' builds and tests).\n")
+          f"{os.cpu_count()} cores (shared machine: other engineers' builds and tests); "
+          f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.\n")
     print("| quantity | value |")
     print("|---|---|")
     print(f"| loading the sweep file: parse, whole compile of every case (validation), the plan | "
@@ -120,21 +165,45 @@ def main():
           f"{1000 * t_patch:.2f} ms |")
     print(f"| all {n} cases in this process with the plan (`run_cases`) | {1000 * t_inproc:.2f} ms per case "
           f"(SIL run {1000 * t_silw:.2f} ms) |")
-    for nw, ts, wall, cps, iw, _ in rows:
-        print(f"| {nw} worker{'s' if nw > 1 else ''}: LocalCluster start | {ts:.2f} s |")
+    for nw in (1, 2):
+        env, threads = info[nw]
+        b = best[nw]
+        print(f"| {nw} worker{'s' if nw > 1 else ''}: LocalCluster start, median of {REPEAT} (threads per worker "
+              f"{'/'.join(map(str, sorted(threads)))}; OPENBLAS/OMP_NUM_THREADS {sorted(env)}) | "
+              f"{statistics.median(starts[nw]):.2f} s |")
         print(f"| {nw} worker{'s' if nw > 1 else ''}: sweep wall (best of {REPEAT}: submit, run, Parquet parts, "
-              f"results table) | {wall:.3f} s = **{cps:.1f} cases/s** (median SIL run in the worker "
-              f"{1000 * iw:.2f} ms) |")
-    print(f"| **per-case overhead over a bare SIL run** (1 worker: wall / cases - bare run) | "
-          f"{1000 * (w1 - t_bare):.2f} ms (the bare run measured before, at another load) |")
+              f"results table) | {b['wall']:.3f} s = **{n / b['wall']:.1f} cases/s** (median SIL run in the worker "
+              f"{1000 * b['sil']:.2f} ms; the rest of the machine used {100 * b['others']:.0f} % of the cores meanwhile) |")
+    print(f"| **per-case overhead over a bare SIL run** (best 1-worker sweep: wall / cases - the median of "
+          f"{REPEAT_BARE} bare runs just before it) | **{1000 * (w1 - best[1]['bare']):.2f} ms** (goal <= 2 ms; "
+          f"bare run then {1000 * best[1]['bare']:.2f} ms) |")
     print(f"| **per-case overhead within the 1-worker sweep** (median worker time around the SIL run "
-          f"+ sweep wall not spent in cases / cases) | **{1000 * rows[0][5]:.2f} ms** (goal <= 2 ms) |")
-    print(f"| **throughput 2 workers / 1 worker** | **{rows[1][3] / rows[0][3]:.2f}** (goal >= 1.7) |")
+          f"+ sweep wall not spent in cases / cases) | **{1000 * best[1]['own']:.2f} ms** (goal <= 2 ms) |")
+    print(f"| **throughput 2 workers / 1 worker** (best / best) | **{best[1]['wall'] / best[2]['wall']:.2f}** "
+          f"(goal >= 1.7) |")
+    pairs = [a["wall"] / b["wall"] for a, b in zip(runs[1], runs[2])]
+    print(f"| throughput 2 / 1 of each adjacent pair of sweeps | {', '.join(f'{x:.2f}' for x in pairs)} |")
+    print("\nEvery sweep, in the order run (others: CPU the rest of the machine used meanwhile, "
+          "% of the cores; ours: this process and the workers, cores busy on average):\n")
+    print("| # | workers | load (1 min) | wall s | cases/s | median SIL run ms | overhead over bare ms "
+          "| overhead within ms | others % | ours (cores) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    k = 0
+    for i in range(REPEAT):
+        for nw in (1, 2):
+            x = runs[nw][i]
+            k += 1
+            ob = f"{1000 * (x['wall'] / n - x['bare']):.2f}" if x["bare"] is not None else ""
+            ow = f"{1000 * x['own']:.2f}" if nw == 1 else ""
+            print(f"| {k} | {nw} | {x['load']:.2f} | {x['wall']:.3f} | {n / x['wall']:.1f} | {1000 * x['sil']:.2f} "
+                  f"| {ob} | {ow} | {100 * x['others']:.0f} | {x['ours']:.2f} |")
     print("\nThe overhead of a case is its patch (the base is compiled once per sweep), the generated "
-          "validator, the encoder, the key figures, and its share of the Dask task round trip and "
-          "of one Parquet write per batch. With two workers on two shared cores the driver, the "
-          "scheduler and the other engineers' load compete with the workers, so the speed-up is a "
-          "lower bound of what an idle machine gives.")
+          "validator, the encoder, the key figures (a task's cases in three phases: every blob, the "
+          "runs back to back, the figures), and its share of the Dask task round trip (tasks of 32 "
+          "cases down to 2, rths.sweep.batch_sizes) and of one Parquet write per batch of finished "
+          "tasks. With two workers on two cores the driver, the scheduler and the rest of the "
+          "machine compete with the workers (\"others\" above), so the speed-up is a lower bound "
+          "of what an idle machine gives.")
     return 0
 
 

@@ -74,7 +74,7 @@ found in parts/ (rows whose final_state is ERROR, a Python exception, are retrie
 # cases), .figures (key figures of one case), .execute (Dask execution, results table),
 # .plots (summary plots).  The names below are the public API.
 from ..overrides import OverrideError, apply_overrides, case_id, get_path, parse_path  # noqa: F401
-from .execute import (SweepResult, batch_size, read_results, run_case, run_cases,  # noqa: F401
+from .execute import (SweepResult, batch_size, batch_sizes, local_cluster, read_results, run_case, run_cases,  # noqa: F401
                       run_serial, run_sweep, schema)
 from .plan import Plan, build as build_plan  # noqa: F401
 from .figures import FIGURES, N_MON, RUNNING, key_figures  # noqa: F401

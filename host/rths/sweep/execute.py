@@ -376,12 +376,25 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
 # (the SIL run is serial; numpy's few vector operations per case gain nothing from them)
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
+# Dask's housekeeping in a LocalCluster of `rths sweep` (idle: ~9 % of a core over the
+# driver and two workers, 2 % with these): no statistical profiler sampling the worker's
+# thread every 10 ms (it feeds only the dashboard's profile page), the event-loop tick
+# monitor and the system monitor less often.  A cluster of the user's (--scheduler) keeps
+# its own configuration.
+LOCAL_DASK_CONFIG = {"distributed.worker.profile.enabled": False,
+                     "distributed.admin.tick.interval": "1s",
+                     "distributed.admin.system-monitor.interval": "2s",
+                     "distributed.worker.memory.monitor-interval": "500ms"}
+
+
 def local_cluster(n_workers: int | None = None):
     """The LocalCluster of `rths sweep` without --scheduler: n_workers (default: the
-    cores) worker processes, one thread each, WORKER_ENV set in each."""
+    cores) worker processes, one thread each, WORKER_ENV set in each, LOCAL_DASK_CONFIG."""
+    import dask
     from distributed import LocalCluster
-    return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                        dashboard_address=":0", silence_logs=40, env=dict(WORKER_ENV))
+    with dask.config.set(LOCAL_DASK_CONFIG):
+        return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                            dashboard_address=":0", silence_logs=40, env=dict(WORKER_ENV))
 
 
 BATCH_MAX = 32     # cases per Dask task at most
