@@ -148,6 +148,44 @@ def test_local_cluster_equals_one_by_one(local20):
     assert (d / "out" / "results.parquet").exists() and (d / "out" / "rms_vs_delay.png").exists()
 
 
+def test_table_schema_and_manifest(local20):
+    """The table built from the workers' columns has the sweep's schema (axis columns,
+    FIGURES, metadata) and equals what a row-by-row build gives; sweep.json is JSON with
+    every case (id, index, params, ops) in order."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    sw, r, serial, d = local20
+    def eq(a, b):               # schema with metadata, then every value (NaN = NaN)
+        assert a.schema.equals(b.schema, check_metadata=True) and a.num_rows == b.num_rows
+        for x, y in zip(a.to_pylist(), b.to_pylist()):
+            same(x, y)
+    assert r.table.schema.equals(S.schema(sw), check_metadata=True)
+    eq(pq.read_table(d / "out" / "results.parquet"), r.table)
+    eq(S.read_results(d / "out"), r.table)
+    eq(pa.Table.from_pylist(r.table.to_pylist(), schema=S.schema(sw)), r.table)
+    m = json.loads((d / "out" / "sweep.json").read_text())
+    assert m["base_sha"] == sw.base_sha and [a["name"] for a in m["axes"]] == ["period", "delay"]
+    assert [c["id"] for c in m["cases"]] == [c.id for c in sw.cases]
+    assert m["cases"][7] == json.loads(json.dumps({"id": sw.cases[7].id, "index": 7, "params": sw.cases[7].params,
+                                                   "ops": sw.cases[7].ops}, default=str))
+
+
+def test_local_cluster_workers_one_thread_no_blas_pools():
+    """`rths sweep` without --scheduler: worker processes of one thread, OpenBLAS / OpenMP /
+    MKL pools of 1, Dask's stack-sampling profiler off (rths.sweep.execute.local_cluster)."""
+    from distributed import Client
+    with S.local_cluster(2) as cluster, Client(cluster) as c:
+        info = c.scheduler_info()["workers"]
+        assert len(info) == 2 and all(w["nthreads"] == 1 for w in info.values())
+        env = c.run(lambda: {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                                                             "MKL_NUM_THREADS")})
+        assert all(v == {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+                   for v in env.values())
+        prof = c.run(lambda: __import__("dask").config.get("distributed.worker.profile.enabled"))
+        assert set(prof.values()) == {False}
+        assert len(set(c.run(os.getpid).values())) == 2 and os.getpid() not in c.run(os.getpid).values()
+
+
 def test_key_figures_follow_delay_theory(local20):
     _, r, _, _ = local20
     t = r.table.to_pydict()
