@@ -562,3 +562,42 @@ def test_batch_sizes_guided():
         assert sum(b) == n and b == sorted(b, reverse=True) and max(b) <= BATCH_MAX
         assert S.batch_size(n, w) == b[0]
     assert batch_sizes(0, 2) == [] and S.batch_size(0, 2) == 1
+
+
+def test_a_task_keeps_each_case_apart(tmp_path, monkeypatch):
+    """A task's cases in three phases (rths.sweep.execute._run_batch): a case whose
+    preparation fails is ERROR, a blob the SIL refuses (a flipped byte: CRC) is REJECTED,
+    and neither touches its neighbours, whose figures equal the case run alone; with
+    HOLD_BYTES = 0 (figures after every run) the figures are the same."""
+    from rths.sweep import execute as E
+    from rths.sweep import plan as P
+    text = SWEEP20.replace('values = ["0.4 s", "0.6 s", "0.9 s", "1.2 s"]', 'values = ["0.5 s"]') \
+                  .replace('values = ["0 ms", "2 ms", "4 ms", "6 ms", "8 ms"]', 'values = ["0 ms", "3 ms", "6 ms"]')
+    sw = S.load_sweep(write_sweep(tmp_path, text, dur="1 s"), out=tmp_path / "o")
+    pl = sw.plan
+
+    def good(c):
+        return lambda: P.case_config(pl, c.axis_ops)[::-1]
+
+    def corrupt():
+        blob, info = P.case_config(pl, sw.cases[1].axis_ops)
+        return info, blob[:40] + bytes([blob[40] ^ 0xFF]) + blob[41:]
+
+    def broken():
+        raise S.SweepError("case: override x: no such key")
+
+    jobs = [("a", good(sw.cases[0])), ("bad", broken), ("b", good(sw.cases[1])), ("crc", corrupt),
+            ("c", good(sw.cases[2]))]
+    alone = [E._run_batch([j], None)[0] for j in (jobs[0], jobs[2], jobs[4])]
+    for hold in (E.HOLD_BYTES, 0):
+        monkeypatch.setattr(E, "HOLD_BYTES", hold)
+        figs = E._run_batch(jobs, str(tmp_path))
+        assert [f["final_state"] for f in figs] == ["DONE", "ERROR", "DONE", "REJECTED", "DONE"]
+        assert figs[1]["error"] == "SweepError: case: override x: no such key"
+        assert figs[3]["error"].startswith("configuration rejected") and math.isnan(figs[3]["sil_s"])
+        assert math.isnan(figs[1]["sil_s"]) and all(f["case_s"] > 0 for f in figs)
+        for f, g in zip((figs[0], figs[2], figs[4]), alone):
+            same({k: v for k, v in f.items() if k not in VOLATILE}, {k: v for k, v in g.items() if k not in VOLATILE})
+            assert 0 < f["sil_s"] < f["case_s"]
+    starts = [t[1] for t in trace(tmp_path) if t[0] == "start"]
+    assert starts == ["a", "b", "crc", "c"] * 2            # the SIL runs, in order (ERROR never ran)
