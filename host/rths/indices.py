@@ -98,10 +98,16 @@ def _best_lag(x_t, x_m, max_lag: int) -> int:
     n = x_t.size
     if n <= max_lag + 2:
         raise ValueError("signal shorter than the lag window")
-    r = _lag_corr(x_t, x_m, max_lag)
+    return _pick_lag(_lag_corr(x_t, x_m, max_lag), x_t, x_m, n)
+
+
+def _pick_lag(r, x_t, x_m, n: int) -> int:
+    """The lag of the largest correlation r (fast, all lags): alone within _lag_margin of
+    the best it wins; else the two-pass reference decides among the close ones, the first
+    largest winning (the loop's tie rule)."""
     top = r.max()
     if not np.isfinite(top):                 # constant signals: the loop keeps lag 0
-        cand = [lag for lag in range(max_lag + 1) if np.isfinite(r[lag])] or [0]
+        cand = [lag for lag in range(r.size) if np.isfinite(r[lag])] or [0]
     else:
         cand = np.flatnonzero(r >= top - _lag_margin(n)).tolist()
     if len(cand) == 1:
@@ -171,6 +177,54 @@ def tracking_figures(x_d, x_m, dt: float, max_lag: int = 49) -> dict:
     return {"npe": npe_, "rms": 100.0 * float(np.sqrt(np.mean(e ** 2) / np.mean(x_d ** 2))),
             "J1": 1000.0 * (_best_lag(x_d, x_m, max_lag) * dt),
             "J2": 100.0 * float(np.std(e) / np.std(x_d)), "J3": npe_}
+
+
+def tracking_figures_rows(x_d, x_m, dt: float, max_lag: int = 49) -> list:
+    """tracking_figures of several channels at once: x_d, x_m of shape (k, n), one pair of
+    signals per row; every reduction runs along the rows (numpy's per-row pairwise sums:
+    the same values as tracking_figures of each row, bit for bit), J1 of each row as
+    _best_lag decides it (one correlation per row, the rest for all rows at once)."""
+    x_d = np.asarray(x_d, dtype=float)
+    x_m = np.asarray(x_m, dtype=float)
+    if x_d.ndim != 2 or x_d.shape != x_m.shape:
+        raise ValueError(f"signals differ in shape or are not rows: {x_d.shape} vs {x_m.shape}")
+    k, n = x_d.shape
+    if n <= max_lag + 2:
+        raise ValueError("signal shorter than the lag window")
+    e = x_d - x_m
+    pk = np.max(np.abs(x_d), axis=1)
+    npe_ = 100.0 * (np.max(np.abs(e), axis=1) / pk)
+    rms_ = 100.0 * np.sqrt(np.mean(e ** 2, axis=1) / np.mean(x_d ** 2, axis=1))
+    j2 = 100.0 * (np.std(e, axis=1) / np.std(x_d, axis=1))
+    r = _lag_corr_rows(x_d, x_m, max_lag)
+    out = []
+    for i in range(k):
+        lag = _pick_lag(r[i], x_d[i], x_m[i], n)
+        out.append({"npe": float(npe_[i]), "rms": float(rms_[i]), "J1": 1000.0 * (lag * dt),
+                    "J2": float(j2[i]), "J3": float(npe_[i])})
+    return out
+
+
+def _lag_corr_rows(x_t, x_m, L: int):
+    """_lag_corr of every row of x_t, x_m (k, n): shape (k, L + 1)."""
+    k, n = x_t.shape
+    xm = x_m - x_m.mean(axis=1, keepdims=True)
+    xt = x_t - x_t.mean(axis=1, keepdims=True)
+    xp = np.concatenate((xm, np.zeros((k, L))), axis=1)
+    sab = np.stack([np.correlate(xp[i], xt[i], "valid") for i in range(k)])
+    zero = np.zeros((k, 1))
+    hm = xm[:, :L]
+    tl = xt[:, n - L:][:, ::-1]
+    c = np.cumsum(np.stack((hm, hm * hm, tl, tl * tl)), axis=2)       # (4, k, L)
+    sa = xm.sum(axis=1, keepdims=True) - np.concatenate((zero, c[0]), axis=1)
+    saa = np.einsum("ij,ij->i", xm, xm)[:, None] - np.concatenate((zero, c[1]), axis=1)
+    sb = xt.sum(axis=1, keepdims=True) - np.concatenate((zero, c[2]), axis=1)
+    sbb = np.einsum("ij,ij->i", xt, xt)[:, None] - np.concatenate((zero, c[3]), axis=1)
+    m = n - np.arange(L + 1, dtype=float)
+    va, vb = saa - sa * sa / m, sbb - sb * sb / m
+    den = np.sqrt(np.maximum(va * vb, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, (sab - sa * sb / m) / den, -np.inf)
 
 
 def tracking_indicator(x_c, x_m) -> np.ndarray:

@@ -160,3 +160,19 @@ def test_tracking_figures_equal_the_separate_indices_bit_for_bit(delayed):
         t = ix.tracking_figures(xd, x, DT)
         j = ix.benchmark_indices(x, xd, DT)
         assert t == {"npe": ix.npe(xd, x), "rms": ix.rms(xd, x), "J1": j["J1"], "J2": j["J2"], "J3": j["J3"]}
+
+
+def test_tracking_figures_rows_equal_one_by_one_bit_for_bit():
+    """Rows at once (reductions along axis 1, J1 per row) = tracking_figures of each row."""
+    rng = np.random.default_rng(5)
+    n = 3071
+    t = np.arange(n) * DT
+    xd = np.stack([np.sin(2 * np.pi * rng.uniform(0.3, 5) * t + rng.uniform(0, 6)) for _ in range(12)])
+    xm = np.stack([np.roll(x, k) * rng.uniform(0.8, 1.2) + rng.normal(0, 0.02, n) for k, x in enumerate(xd)])
+    xd[3] = np.cumsum(rng.standard_normal(n))          # a random walk
+    xm[3] = np.concatenate((np.zeros(7), xd[3][:-7]))  # ... delayed by 7 samples
+    rows = ix.tracking_figures_rows(xd, xm, DT)
+    assert [ix.tracking_figures(a, b, DT) for a, b in zip(xd, xm)] == rows
+    assert rows[3]["J1"] == 1000.0 * (7 * DT)
+    with pytest.raises(ValueError):
+        ix.tracking_figures_rows(xd, xm[:, :-1], DT)

@@ -134,9 +134,19 @@ def test_key_figures_equal_the_reference_on_synthetic_runs(k):
     assert_same(F.key_figures(out, desc), reference_figures(out, desc))
 
 
+def test_key_figures_many_equal_the_reference_on_synthetic_runs():
+    """The synthetic runs together (rows of one array where x_d has the same length) and
+    each twice, in one key_figures_many call."""
+    runs = list(_variants()) * 2
+    for got, (out, desc) in zip(F.key_figures_many(runs), runs):
+        assert_same(got, reference_figures(out, desc))
+
+
 def test_key_figures_equal_the_reference_on_the_bench_sweep(tmp_path, gm_dir):
     """All 320 cases of the benchmark sweep, patched by the plan and run in the SIL: every
-    key figure equals the reference's; J1 is (delay + 1 tick) rounded up to the tick."""
+    key figure equals the reference's, one case at a time (key_figures) and 32 at once
+    (key_figures_many, as a worker computes them); J1 is (delay + 1 tick) rounded up to
+    the tick."""
     from rths import sil, sweep as S
     from rths.sweep import plan as P
     try:
@@ -152,11 +162,18 @@ def test_key_figures_equal_the_reference_on_the_bench_sweep(tmp_path, gm_dir):
     assert len(sw.cases) == 320 and not sw.plan.full
     dt = 1.0 / 1024
     n_stable = 0
+    held = []
     for c in sw.cases:
         blob, info = P.case_config(sw.plan, c.axis_ops)
         out = sil.run_blob(blob, duration_hint=info.duration + 60.0)
         got = F.key_figures(out, info)
-        assert_same(got, reference_figures(out, info))
+        ref = reference_figures(out, info)
+        assert_same(got, ref)
+        held.append((out, info, ref))
+        if len(held) == 32:
+            for g, (_, _, r) in zip(F.key_figures_many([(o, d) for o, d, _ in held]), held):
+                assert_same(g, r)
+            held = []
         assert got["xd_source"] == "mon"
         if got["stable"]:   # (long delays at short periods trip the safety: HOLD)
             n_stable += 1

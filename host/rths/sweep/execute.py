@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..progress import bar_for
-from .figures import FIGURES, _blank_figures, key_figures
+from .figures import FIGURES, _blank_figures, key_figures, key_figures_many
 from .plan import build as build_plan, pack
 from .plots import summary_plots
 from ..schema import ConfigError as ConfigErrorT
@@ -110,16 +110,24 @@ _OWN = ("sil_s", "case_s", "worker")
 
 
 def _figures(held):
-    for fig, out, desc in held:
+    """Key figures of the runs held, all at once (key_figures_many); a failure falls back
+    to one by one, so that only the case at fault is an ERROR."""
+    t = time.perf_counter()
+    try:
+        many = key_figures_many([(out, desc) for _, out, desc in held])
+    except Exception:
+        many = None
+    dt = (time.perf_counter() - t) / max(1, len(held))
+    for k, (fig, out, desc) in enumerate(held):
         t = time.perf_counter()
         try:
-            kf = key_figures(out, desc)
-            for k in _OWN:                 # this module's columns, not the run's figures
-                del kf[k]
+            kf = many[k] if many is not None else key_figures(out, desc)
+            for key in _OWN:               # this module's columns, not the run's figures
+                del kf[key]
             fig.update(kf)
         except Exception as e:
             fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
-        fig["case_s"] += time.perf_counter() - t
+        fig["case_s"] += time.perf_counter() - t + (dt if many is not None else 0.0)
 
 
 def _task(packed_plan: bytes, token: str, packed_cases: bytes, trace_dir) -> dict:

@@ -43,21 +43,57 @@ def _blank_figures() -> dict:
 def key_figures(out: dict, desc) -> dict:
     """Key figures (FIGURES) of one SIL run: each array reduced once, the tracking figures
     by rths.indices.tracking_figures (equal bit for bit to npe, rms, benchmark_indices)."""
+    return key_figures_many([(out, desc)])[0]
+
+
+def key_figures_many(runs) -> list:
+    """key_figures of several runs [(out, desc)]: the tracking figures of the runs whose
+    x_d / x_m are equally long are computed together, one row each
+    (rths.indices.tracking_figures_rows: the same values as one by one, bit for bit)."""
     from .. import indices
+    figs, groups = [], {}
+    for k, (out, desc) in enumerate(runs):
+        fig, pair = _figures(out, desc)
+        figs.append(fig)
+        if pair is not None:
+            groups.setdefault((pair[0].size, pair[2]), []).append((k, pair[0], pair[1]))
+    for (_, dt), g in groups.items():
+        if len(g) == 1:
+            tf = [indices.tracking_figures(g[0][1], g[0][2], dt)]
+        else:
+            tf = indices.tracking_figures_rows(np.stack([x for _, x, _ in g]), np.stack([x for _, _, x in g]), dt)
+        for (k, _, _), t in zip(g, tf):
+            figs[k].update(t)
+    return figs
+
+
+_MAX = np.maximum.reduce     # = np.max, without its Python wrapper (a few us a call)
+
+
+def _finite(x) -> bool:
+    """All of x finite: a finite sum says so in one pass (an inf or NaN makes the sum
+    non-finite); only a non-finite sum (or an overflow) looks at every value."""
+    return bool(np.isfinite(x.sum()) or np.isfinite(x).all())
+
+
+def _figures(out: dict, desc):
+    """Every figure of one run but the tracking ones, and the pair (x_d, x_m, dt) these
+    come from (None: not computable: never RUNNING twice, non-finite, x_d all zero)."""
     fig = dict(_BLANK)
     fig["final_state"] = out["final_state"]
     run = out["state"] == RUNNING
-    nrun = int(np.count_nonzero(run))
+    idx = np.flatnonzero(run)
+    nrun = idx.size
     fig["n_running"] = nrun
     fault = out["fault"]
-    nz = np.flatnonzero(fault)
-    if nz.size:
+    if fault.any():
+        nz = np.flatnonzero(fault)
         fig["fault"] = int(fault[nz[0]])
         fig["fault_t"] = float(out["t"][nz[0]])
     nmon = len(desc.monitor)
     finite = False
+    pair = None
     if nrun >= 2:
-        idx = np.flatnonzero(run)
         # RUNNING is one stretch of ticks in every run that gets there: a slice, no copy
         sel = slice(int(idx[0]), int(idx[-1]) + 1) if idx[-1] - idx[0] == nrun - 1 else run
         finite = True
@@ -65,20 +101,18 @@ def key_figures(out: dict, desc) -> dict:
         drift = []
         for i in range(nmon):
             u = out[f"mon{i}"][sel]
-            finite = finite and bool(np.isfinite(u).all())
-            fig[f"peak_u_{i + 1}"] = float(np.max(np.abs(u)))
+            finite = finite and _finite(u)
+            fig[f"peak_u_{i + 1}"] = float(_MAX(np.abs(u)))
             fig[f"peak_drift_{i + 1}"] = (fig[f"peak_u_{i + 1}"] if below is None
-                                          else float(np.max(np.abs(u - below))))
+                                          else float(_MAX(np.abs(u - below))))
             drift.append(fig[f"peak_drift_{i + 1}"])
             below = u
         fig["max_drift"] = max(drift) if nmon else float("nan")
         xd, xm, fig["xd_source"] = _desired(out, desc, run, idx)
-        if np.isfinite(xd).all() and np.isfinite(xm).all() and np.max(np.abs(xd)) > 0:
-            t = indices.tracking_figures(xd, xm, 1.0 / out["rate_hz"])
-            fig["npe"], fig["rms"] = t["npe"], t["rms"]
-            fig["J1"], fig["J2"], fig["J3"] = t["J1"], t["J2"], t["J3"]
+        if _finite(xd) and _finite(xm) and _MAX(np.abs(xd)) > 0:
+            pair = (xd, xm, 1.0 / out["rate_hz"])
     fig["stable"] = bool(out["final_state"] == "DONE" and fig["fault"] == 0 and finite)
-    return fig
+    return fig, pair
 
 
 def _desired(out: dict, desc, run, idx=None):
