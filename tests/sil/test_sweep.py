@@ -223,6 +223,34 @@ def test_resume_recomputes_nothing(local20, cluster, tmp_path):
     assert len(r3.table) == 20
 
 
+def test_restart_discards_the_earlier_results(local20, cluster, tmp_path):
+    """restart=True (--restart): every case runs again, no part of the earlier run is
+    read back, and the discarded parts/ (renamed aside, deleted in the background) are
+    gone afterwards; a base-file change is then no error."""
+    import shutil
+    sw, r, _, d = local20
+    out = tmp_path / "out"
+    shutil.copytree(sw.out, out)
+    old_parts = {p.name for p in (out / "parts").glob("part-*.parquet")}
+    meta = json.loads((out / "sweep.json").read_text())
+    meta["base_sha"] = "0" * 64                        # as if written from another base file
+    (out / "sweep.json").write_text(json.dumps(meta))
+    with pytest.raises(S.SweepError, match="results of a different base test"):
+        S.run_sweep(S.load_sweep(sw.path, out=out), scheduler=cluster, progress=False, plots=False)
+    r2 = S.run_sweep(S.load_sweep(sw.path, out=out), scheduler=cluster, progress=False, plots=False,
+                     restart=True, trace_dir=str(tmp_path))
+    assert r2.n_run == 20 and r2.n_skipped == 0 and len(r2.table) == 20
+    assert len([t for t in trace(tmp_path) if t[0] == "start"]) == 20
+    assert not old_parts & {p.name for p in (out / "parts").glob("part-*.parquet")}
+    t0 = time.time()
+    while list(out.glob(".discarded-*")) and time.time() - t0 < 10:
+        time.sleep(0.01)
+    assert not list(out.glob(".discarded-*"))
+    same_rows = rows_of(r2.table)
+    for cid, row in rows_of(r.table).items():
+        same(row, same_rows[cid])
+
+
 def test_remote_scheduler_survives_a_killed_worker(cluster, tmp_path):
     """`rths sweep --scheduler tcp://127.0.0.1:PORT` on the two-worker cluster; a worker
     process is killed (SIGKILL) mid-case: Dask reruns its task on the other worker (the

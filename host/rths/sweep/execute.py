@@ -273,6 +273,25 @@ def _manifest(sw: Sweep):
     os.replace(tmp, m)
 
 
+def _discard(out: Path, restart: bool):
+    """--restart: the earlier parts/ and results.parquet renamed out of the way at once
+    (.discarded-*), deleted by a background thread while the sweep runs (a few ms per
+    file on some file systems); what an interrupted deletion left is deleted at the next
+    run."""
+    import shutil
+    import threading
+    if restart:
+        t = out / f".discarded-{time.time_ns()}-{os.getpid()}"
+        t.mkdir()
+        for f in ("parts", "results.parquet"):
+            if (out / f).exists():
+                os.replace(out / f, t / f)
+    trash = list(out.glob(".discarded-*"))
+    if trash:
+        threading.Thread(target=lambda: [shutil.rmtree(x, ignore_errors=True) for x in trash],
+                         name="rths-sweep-discard", daemon=True).start()
+
+
 @dataclass
 class SweepResult:
     out: Path
@@ -294,12 +313,9 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
     LocalCluster of n_workers (default: this machine's cores) processes, 1 thread each.
     client: an existing distributed.Client (overrides scheduler).  plan: a
     rths.sweep.plan.Plan (default: the one load_sweep built, else built here)."""
-    import shutil
     t0 = time.perf_counter()
-    if restart and sw.out.exists():
-        shutil.rmtree(sw.out / "parts", ignore_errors=True)
-        for f in ("results.parquet", "sweep.json"):
-            (sw.out / f).unlink(missing_ok=True)
+    if sw.out.exists():
+        _discard(sw.out, restart)
     _manifest(sw)
     prev = read_results(sw.out)
     done = set()
@@ -366,11 +382,11 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
     # the whole table: the parts found at the start and those written here, as read_results
     # would read them back (last row per case id, in case order)
     tabs = ([prev] if prev is not None else []) + new
-    table = (_last_rows(tabs[0] if len(tabs) == 1 else
-                        __import__("pyarrow").concat_tables(tabs, promote_options="default"))
-             if tabs else None)
-    if table is not None:
+    table = None
+    if tabs:
+        import pyarrow as pa
         import pyarrow.parquet as pq
+        table = _last_rows(tabs[0] if len(tabs) == 1 else pa.concat_tables(tabs, promote_options="default"))
         tmp = sw.out / ".results.parquet.tmp"
         pq.write_table(table, tmp)
         os.replace(tmp, sw.out / "results.parquet")
