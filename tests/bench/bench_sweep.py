@@ -98,6 +98,18 @@ def main():
         sil.run_blob(blob, duration_hint=desc.duration + 60.0)
         bare.append(time.perf_counter() - t)
     t_bare = statistics.median(bare)
+    # ... of which the creation of the SIL context (rths_sil_create: allocate and configure
+    # the firmware + emulator state), in this process
+    import ctypes as C
+    lib = sil.library()
+    cr = []
+    for _ in range(N_BARE):
+        err, code = C.c_char_p(), C.c_int(0)
+        t = time.perf_counter()
+        h = lib.rths_sil_create(blob, len(blob), C.byref(err), C.byref(code))
+        cr.append(time.perf_counter() - t)
+        lib.rths_sil_destroy(h)
+    t_create = statistics.median(cr)
     # the cases in this process: whole compile per case vs the plan
     whole = [S.run_case(sw.base_data, str(sw.base_path), c.ops) for c in sw.cases[:10]]
     t_whole = statistics.median(f["case_s"] - f["sil_s"] for f in whole)
@@ -158,7 +170,8 @@ def main():
     print("|---|---|")
     print(f"| loading the sweep file: parse, whole compile of every case (validation), the plan | "
           f"{t_load:.2f} s |")
-    print(f"| bare SIL run (compiled blob, `sil.run_blob`, median of {N_BARE}) | {1000 * t_bare:.2f} ms |")
+    print(f"| bare SIL run (compiled blob, `sil.run_blob`, median of {N_BARE}) | {1000 * t_bare:.2f} ms "
+          f"(of which {1000 * t_create:.2f} ms creating the SIL context, `rths_sil_create`) |")
     print(f"| case preparation, whole compile (overrides, parse, compile, firmware check; median) | "
           f"{1000 * t_whole:.2f} ms |")
     print(f"| case preparation + figures with the plan (patch, validate, encode; key figures; median) | "
