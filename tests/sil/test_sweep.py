@@ -509,6 +509,13 @@ def test_plan_patches_equal_whole_compiles(tmp_path):
         assert blob == whole
         assert (info.duration, info.n_sub, info.monitor) == (desc.duration, desc.n_sub, desc.monitor)
         assert info.actuators[0] == {k: desc.actuators[0][k] for k in ("dof_i", "dof_j", "disp_scale")}
+    # the records a value patches are encoded once per value (period: emu_spec, c_given,
+    # exp_act for 4 values; delay: emu_act for 4, the base's 4 ms patching nothing), reused
+    # by every case above; not shipped to the workers
+    assert sorted({(k[0][0], len(k[1])) for k in pl.frame_cache}) == [
+        ("c_given", 1), ("emu_act", 1), ("emu_spec", 1), ("exp_act", 1)]
+    assert len(pl.frame_cache) == 3 * 4 + 4
+    assert P.cached("shipped", P.pack(pl)).frame_cache == {}
     items = [(c.id, c.axis_ops, c.ops) for c in sw.cases[:3]]
     got = S.run_cases(P.pack(pl), "t", items, sw.base_data, str(sw.base_path))
     for c, fig in zip(sw.cases[:3], got):
