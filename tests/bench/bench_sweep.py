@@ -190,6 +190,9 @@ def main():
     print(f"| **per-case overhead over a bare SIL run** (best 1-worker sweep: wall / cases - the median of "
           f"{REPEAT_BARE} bare runs just before it) | **{1000 * (w1 - best[1]['bare']):.2f} ms** (goal <= 2 ms; "
           f"bare run then {1000 * best[1]['bare']:.2f} ms) |")
+    print(f"| per-case overhead over the same sweep's SIL runs (best 1-worker sweep: wall / cases - "
+          f"its median SIL run in the worker; no bare run measured at another moment) | "
+          f"{1000 * (w1 - best[1]['sil']):.2f} ms |")
     print(f"| **per-case overhead within the 1-worker sweep** (median worker time around the SIL run "
           f"+ sweep wall not spent in cases / cases) | **{1000 * best[1]['own']:.2f} ms** (goal <= 2 ms) |")
     print(f"| **throughput 2 workers / 1 worker** (best / best) | **{best[1]['wall'] / best[2]['wall']:.2f}** "
