@@ -254,15 +254,19 @@ def _last_rows(tbl):
     return tbl.take(pa.array(keep, type=pa.int64()))
 
 
-def _manifest(sw: Sweep):
+def _manifest(sw: Sweep, write: bool = True):
+    """Refuse a results folder of another base file; write sweep.json (write=False: only
+    the check)."""
     sw.out.mkdir(parents=True, exist_ok=True)
     m = sw.out / "sweep.json"
-    if m.exists():
+    if m.exists() and not write:
         old = json.loads(m.read_text())
         if old.get("base_sha") != sw.base_sha and any(sw.out.glob("parts/part-*.parquet")):
             raise SweepError(f"{sw.out}: results of a different base test ({old.get('base')}, sha "
                              f"{old.get('base_sha', '?')[:12]}): the base file changed since; use another "
                              "--out or --restart")
+    if not write:
+        return
     doc = {"name": sw.name, "sweep": str(sw.path), "base": str(sw.base_path), "base_sha": sw.base_sha,
            "mode": sw.mode, "axes": [{"name": a.name, "kind": a.kind} for a in sw.axes]}
     # one case per line, each by json's C encoder (indent= takes the pure-Python one: 0.2 ms a case)
@@ -316,7 +320,7 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
     t0 = time.perf_counter()
     if sw.out.exists():
         _discard(sw.out, restart)
-    _manifest(sw)
+    _manifest(sw, write=False)     # the check now; sweep.json once the tasks are out
     prev = read_results(sw.out)
     done = set()
     if prev is not None:
@@ -356,6 +360,7 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
                 f = client.submit(_task, packed, token, cases, trace_dir, key=f"rths-cases-{chunk[0].id}-{len(chunk)}-{token}",
                                   pure=False)
                 futs[f.key] = (chunk, f)
+            _manifest(sw)                # while the first tasks start; before any part
             sch = schema(sw)
             for batch in as_completed([f for _, f in futs.values()]).batches():
                 fin = []
@@ -379,6 +384,8 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
                 own.close()
             if cluster is not None:
                 cluster.close()
+    else:
+        _manifest(sw)
     # the whole table: the parts found at the start and those written here, as read_results
     # would read them back (last row per case id, in case order)
     tabs = ([prev] if prev is not None else []) + new
