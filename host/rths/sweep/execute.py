@@ -60,7 +60,8 @@ def _run_batch(jobs, trace_dir) -> list:
     back, then the key figures of the runs held (at most HOLD_BYTES of channels at once:
     more waits for its figures).  Each phase runs warm in the caches; run after run, a
     case's Python part interleaved with the runs it was ~1.8x slower (every run sweeps the
-    caches).  Per case: sil_s the run, case_s the sum of its own three parts."""
+    caches).  Per case: sil_s the run, case_s the sum of its own three parts; the trace
+    (--trace) has "start" before its run and "end" once its figures are done."""
     from .. import sil
     _tune_malloc()
     figs, ready = [], []
@@ -92,33 +93,34 @@ def _run_batch(jobs, trace_dir) -> list:
             fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
             out = None
         t2 = time.perf_counter()
-        _trace(trace_dir, "end", case)
         fig["case_s"] += t2 - t1
         if out is None:
+            _trace(trace_dir, "end", case)
             continue
         fig["sil_s"] = t2 - t1
-        held.append((fig, out, desc))
+        held.append((fig, out, desc, case))
         nbytes += sum(v.nbytes for v in out.values() if hasattr(v, "nbytes"))
         if nbytes > HOLD_BYTES:
-            _figures(held)
+            _figures(held, trace_dir)
             held, nbytes = [], 0
-    _figures(held)
+    _figures(held, trace_dir)
     return figs
 
 
 _OWN = ("sil_s", "case_s", "worker")
 
 
-def _figures(held):
+def _figures(held, trace_dir=None):
     """Key figures of the runs held, all at once (key_figures_many); a failure falls back
-    to one by one, so that only the case at fault is an ERROR."""
+    to one by one, so that only the case at fault is an ERROR.  A case's trace 'end' is
+    written here: once its figures are done."""
     t = time.perf_counter()
     try:
-        many = key_figures_many([(out, desc) for _, out, desc in held])
+        many = key_figures_many([(out, desc) for _, out, desc, _ in held])
     except Exception:
         many = None
     dt = (time.perf_counter() - t) / max(1, len(held))
-    for k, (fig, out, desc) in enumerate(held):
+    for k, (fig, out, desc, case) in enumerate(held):
         t = time.perf_counter()
         try:
             kf = many[k] if many is not None else key_figures(out, desc)
@@ -128,6 +130,7 @@ def _figures(held):
         except Exception as e:
             fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
         fig["case_s"] += time.perf_counter() - t + (dt if many is not None else 0.0)
+        _trace(trace_dir, "end", case)
 
 
 def _task(packed_plan: bytes, token: str, packed_cases: bytes, trace_dir) -> dict:
@@ -362,8 +365,12 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
                 futs[f.key] = (chunk, f)
             _manifest(sw)                # while the first tasks start; before any part
             sch = schema(sw)
+            # one Parquet part per batch of finished tasks, batches merged up to PART_SHARE of
+            # the sweep while they come faster than FLUSH_S's worth of cases (a driver lost
+            # loses at most the cases running and about FLUSH_S of finished ones)
+            share = -(-len(todo) // PART_SHARE)
+            fin, pending, t_run = [], 0, time.perf_counter()
             for batch in as_completed([f for _, f in futs.values()]).batches():
-                fin = []
                 for fut in batch:
                     chunk = futs.pop(fut.key)[0]
                     try:
@@ -373,11 +380,16 @@ def run_sweep(sw: Sweep, scheduler: str | None = None, n_workers: int | None = N
                         fig.update(final_state="ERROR", error=f"{type(e).__name__}: {e}")
                         cols = _columns([fig] * len(chunk))
                     fin.append((chunk, cols))
+                    pending += len(chunk)
+                rate = (n_run + pending) / max(1e-9, time.perf_counter() - t_run)   # cases/s so far
+                if futs and pending < min(share, rate * FLUSH_S):
+                    continue
                 tbl = _part_table(sch, sw, fin)
-                _write_part(sw, tbl)         # one Parquet write per batch of finished tasks
+                _write_part(sw, tbl)
                 new.append(tbl)
                 n_run += tbl.num_rows
                 bar.update(tbl.num_rows)
+                fin, pending = [], 0
             bar.close()
         finally:
             if own is not None:
@@ -428,6 +440,8 @@ def local_cluster(n_workers: int | None = None):
                             dashboard_address=":0", silence_logs=40, env=dict(WORKER_ENV))
 
 
+PART_SHARE = 8     # a Parquet part holds up to 1/PART_SHARE of the sweep's cases ...
+FLUSH_S = 1.0      # ... and about this many seconds of finished cases
 BATCH_MAX = 32     # cases per Dask task at most
 BATCH_MIN = 2      # ... and at least (the last tasks of a large sweep)
 TASKS_PER_WORKER = 2   # the next task's size: the cases left / (this x workers)
