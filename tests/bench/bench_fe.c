@@ -126,6 +126,34 @@ static int run_frame(uint32_t stories, uint32_t bays, uint32_t hinge_floors, uin
   return 0;
 }
 
+/* kernel breakdown of the frame run_frame prepared last (median of 1000) */
+static void kernels(const result *rr) {
+  const result r = *rr;
+  static double u[RTHS_SP_MAX_N], v[RTHS_SP_MAX_N], Q[RTHS_SP_MAX_N], w[2 * RTHS_SP_MAX_N + 8];
+  for (uint32_t i = 0; i < M.n_eq; ++i) {
+    u[i] = 1e-3 * sin(0.01 * i);
+    v[i] = 1e-2 * cos(0.02 * i);
+  }
+  static double ts[3][1000];
+  for (int k = 0; k < 1000; ++k) {
+    double a = now();
+    rths_la_sp_solve(rths_int_sp_symbolic(&SP), SP.P, u, Q, w);
+    ts[0][k] = (now() - a) * 1e6;
+    const rths_la_csr K = rths_fe_K_lin(&M, 1);
+    a = now();
+    rths_la_csr_gemv(&K, u, Q, 0);
+    ts[1][k] = (now() - a) * 1e6;
+    a = now();
+    if (rths_fe_internal_force(&M, u, v, 1.0 / 1024, 1, Q) != RTHS_OK) break;
+    ts[2][k] = (now() - a) * 1e6;
+  }
+  for (int q = 0; q < 3; ++q) qsort(ts[q], 1000, sizeof(double), cmp_d);
+  printf("\nKernels at %u DOF (%u hinges), median of 1000: forward + backward solve %.1f us; "
+         "K_lin product %.1f us (%u entries); internal force (products + %u looped elements) %.1f us; "
+         "whole step %.1f us\n", r.n, r.hinges, ts[0][500], ts[1][500], M.K_lin_r.nnz, M.n_nl,
+         ts[2][500], r.med_us);
+}
+
 /* frame shape for a target DOF count: stories = 0.65 bays (the 40 x 60 frame of
  * ALGORITHMS.md 2.6), hinges on the lowest floors, at least min_hinges of them */
 static void shape(uint32_t target, uint32_t min_hinges, uint32_t *S, uint32_t *B, uint32_t *hf) {
@@ -263,6 +291,18 @@ int main(int argc, char **argv) {
     printf("full tick at %u DOF: median %.1f us, p99 %.1f us\n", n, med, p99);
     return rc ? 1 : 0;
   }
+  if (getenv("RTHS_FE_STEP_ONLY")) { /* one frame and its kernels (profiling, A/B runs) */
+    const uint32_t target = (uint32_t)atoi(getenv("RTHS_FE_STEP_ONLY"));
+    const char *ns = getenv("RTHS_FE_STEPS");
+    const uint32_t steps = ns ? (uint32_t)atoi(ns) : 3000u;
+    uint32_t S, B, hf;
+    shape(target, 1000, &S, &B, &hf);
+    result r;
+    if (run_frame(S, B, hf, steps > 20000 ? 20000 : steps, &r) != 0) return 1;
+    print_row(&r);
+    kernels(&r);
+    return 0;
+  }
   printf("## FE frame substructure (sparse one-solve KR-alpha, issue 14)\n\n");
   printf("2D elastic frames (elasticBeamColumn, Linear) with Steel01 zeroLength hinges at both ends of "
          "the beams of the lowest floors (tests/firmware/support/fe_frame.c), KR-alpha rho 0.8, "
@@ -316,31 +356,7 @@ int main(int argc, char **argv) {
     uint32_t S, B, hf;
     shape(7000, 1000, &S, &B, &hf);
     result r;
-    if (run_frame(S, B, hf, 500, &r) == 0) {
-      static double u[RTHS_SP_MAX_N], v[RTHS_SP_MAX_N], Q[RTHS_SP_MAX_N], w[2 * RTHS_SP_MAX_N + 8];
-      for (uint32_t i = 0; i < M.n_eq; ++i) {
-        u[i] = 1e-3 * sin(0.01 * i);
-        v[i] = 1e-2 * cos(0.02 * i);
-      }
-      static double ts[3][1000];
-      for (int k = 0; k < 1000; ++k) {
-        double a = now();
-        rths_la_sp_solve(rths_int_sp_symbolic(&SP), SP.P, u, Q, w);
-        ts[0][k] = (now() - a) * 1e6;
-        const rths_la_csr K = rths_fe_K_lin(&M, 1);
-        a = now();
-        rths_la_csr_gemv(&K, u, Q, 0);
-        ts[1][k] = (now() - a) * 1e6;
-        a = now();
-        if (rths_fe_internal_force(&M, u, v, 1.0 / 1024, 1, Q) != RTHS_OK) break;
-        ts[2][k] = (now() - a) * 1e6;
-      }
-      for (int q = 0; q < 3; ++q) qsort(ts[q], 1000, sizeof(double), cmp_d);
-      printf("\nKernels at %u DOF (%u hinges), median of 1000: forward + backward solve %.1f us; "
-             "K_lin product %.1f us (%u entries); internal force (products + %u looped elements) %.1f us; "
-             "whole step %.1f us\n", r.n, r.hinges, ts[0][500], ts[1][500], M.K_lin_r.nnz, M.n_nl,
-             ts[2][500], r.med_us);
-    }
+    if (run_frame(S, B, hf, 500, &r) == 0) kernels(&r);
   }
   /* dense / sparse crossover (calibrates rths_exec_fe's cost model) */
   printf("\nDense vs sparse (force weighting, same frame, hinges on every floor), median us per step:\n\n");
