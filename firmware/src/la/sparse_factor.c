@@ -343,6 +343,34 @@ rths_status rths_la_sp_analyze(rths_la_sp_sym *sym, const rths_la_csr *A, uint32
 
 /* ---- numeric factorization ------------------------------------------------------------- */
 
+/* Partitioned-inverse form of one factored block [L_JJ; L_RJ] (column-major, height nt):
+ * L_JJ is replaced by its inverse X = L_JJ^-1 (lower triangular) and L_RJ by
+ * W = L_RJ X.  The solves then need no triangular recurrence inside a block (no chain of
+ * dependent divisions): forward y_J = X b_J, b_R -= W b_J; backward
+ * x_J = X^T y_J - W^T x_R (sparse_solve.c).  The strictly upper part stays zero. */
+static double s_tmp[RTHS_SP_MAX_N];
+static void inverse_form(double *B, uint32_t nc, uint32_t nt) {
+  /* X column by column: column j of X needs columns >= j of L only */
+  for (uint32_t j = 0; j < nc; ++j) {
+    s_tmp[j] = 1.0 / B[j + (size_t)j * nt];
+    for (uint32_t i = j + 1; i < nc; ++i) {
+      double s = 0.0;
+      for (uint32_t k = j; k < i; ++k) s += B[i + (size_t)k * nt] * s_tmp[k];
+      s_tmp[i] = -s / B[i + (size_t)i * nt];
+    }
+    for (uint32_t i = j; i < nc; ++i) B[i + (size_t)j * nt] = s_tmp[i];
+  }
+  /* W = L_RJ X, row by row: w_r[j] = sum_{k >= j} l_r[k] X[k][j] */
+  for (uint32_t r = nc; r < nt; ++r) {
+    for (uint32_t j = 0; j < nc; ++j) {
+      double s = 0.0;
+      for (uint32_t k = j; k < nc; ++k) s += B[r + (size_t)k * nt] * B[k + (size_t)j * nt];
+      s_tmp[j] = s;
+    }
+    for (uint32_t j = 0; j < nc; ++j) B[r + (size_t)j * nt] = s_tmp[j];
+  }
+}
+
 rths_status rths_la_sp_factor(const rths_la_sp_sym *sym, const rths_la_csr *A, double *val,
                               uint64_t cap, uint32_t *bad_col) {
   if (!sym || !A || !A->ptr || !A->ind || !A->val || !val) return RTHS_E_NULL;
@@ -430,13 +458,19 @@ rths_status rths_la_sp_factor(const rths_la_sp_sym *sym, const rths_la_csr *A, d
         for (uint32_t i = k; i < nt; ++i) ck[i] -= cj[i] * s;
       }
     }
-    for (uint32_t j = 0; j < nc; ++j) B[j + (size_t)j * nt] = 1.0 / B[j + (size_t)j * nt];
     if (nr > 0) {
       s_pos[J] = 0;
       const uint32_t J2 = s_col2sn[rw[0]];
       s_next[J] = s_head[J2];
       s_head[J2] = (int32_t)J;
     }
+  }
+  /* every block to its partitioned-inverse form (the descendants' L_RK were needed by
+   * the updates above, so only now) */
+  for (uint32_t J = 0; J < ns; ++J) {
+    const uint32_t nc = sym->sn_first[J + 1] - sym->sn_first[J];
+    const uint32_t nt = nc + (sym->sn_row[J + 1] - sym->sn_row[J]);
+    inverse_form(val + sym->sn_val[J], nc, nt);
   }
   return RTHS_OK;
 }

@@ -50,65 +50,121 @@ static inline double hsum(vd x) {
   return s;
 }
 
-/* Column groups of G (1..4) columns j .. j+G-1 of a block B (height nt) on the block
- * buffer t = [the block's unknowns; its rows below].  The partial group (nc mod 4
- * columns) comes first, so with the rows below padded to a multiple of 4 every segment
- * [j+G, nt) has a length that is a multiple of 4: whole vectors, no scalar tail. */
-static inline __attribute__((always_inline)) void fwd_group(double *restrict t,
+/* Column groups of G (1..4) columns j .. j+G-1 of a block B (column-major, height
+ * nt = nc + nr).  The blocks are in partitioned-inverse form (sparse_factor.c): [X; W]
+ * with X = L_JJ^-1, W = L_RJ X, so inside a block every output is an independent sum of
+ * products of the inputs (no triangular recurrence).  The block's own unknowns are
+ * worked on in place in y (d = y + f); the rows below go through a buffer tb (nr) or
+ * straight to y.  With the rows below padded to a multiple of 4 and the partial group
+ * (nc mod 4 columns) at columns 0..r-1, every segment [j+G, nc) and [nc, nt) is whole
+ * vectors, no scalar tail.
+ *
+ * Forward (groups right to left): a group reads its inputs s_k = d[j+k] (untouched so
+ * far: the groups to its right write rows >= their own first column only), sets its
+ * triangle rows d[j+k] = sum_{q<=k} X[j+k][j+q] s_q, adds its columns times s to the
+ * rows of d below its triangle, and to the rows below the block: MODE 0 stores them in
+ * tb (first group of several), 1 adds to tb, 2 subtracts tb + its part from y[rw]
+ * (last group of several), 3 subtracts its part from y[rw] (the only group). */
+static inline __attribute__((always_inline)) void fwd_group(double *restrict d,
+                                                            double *restrict tb,
+                                                            double *restrict y,
+                                                            const uint32_t *restrict rw,
                                                             const double *restrict B,
-                                                            uint32_t nt, uint32_t j,
-                                                            const int G) {
+                                                            uint32_t nc, uint32_t nt,
+                                                            uint32_t j, const int G,
+                                                            const int MODE) {
   const double *c[4];
   double sv[4];
 #pragma GCC unroll 4
-  for (int k = 0; k < G; ++k) c[k] = B + (size_t)(j + (uint32_t)k) * nt;
+  for (int k = 0; k < G; ++k) {
+    c[k] = B + (size_t)(j + (uint32_t)k) * nt;
+    sv[k] = d[j + (uint32_t)k];
+  }
 #pragma GCC unroll 4
   for (int k = 0; k < G; ++k) {
-    double r = t[j + (uint32_t)k];
+    double r = c[0][j + (uint32_t)k] * sv[0];
 #pragma GCC unroll 4
-    for (int q = 0; q < k; ++q) r -= c[q][j + (uint32_t)k] * sv[q];
-    sv[k] = r * c[k][j + (uint32_t)k];
-    t[j + (uint32_t)k] = sv[k];
+    for (int q = 1; q <= k; ++q) r += c[q][j + (uint32_t)k] * sv[q];
+    d[j + (uint32_t)k] = r;
   }
   vd v[4];
 #pragma GCC unroll 4
   for (int k = 0; k < G; ++k) v[k] = vset(sv[k]);
-  for (uint32_t i = j + (uint32_t)G; i < nt; i += VW) {
-    vd x = vld(t + i);
+  for (uint32_t i = j + (uint32_t)G; i < nc; i += VW) {
+    vd x = vld(d + i);
 #pragma GCC unroll 4
-    for (int k = 0; k < G; ++k) x = vfnma(vld(c[k] + i), v[k], x);
-    vst(t + i, x);
+    for (int k = 0; k < G; ++k) x = vfma(vld(c[k] + i), v[k], x);
+    vst(d + i, x);
+  }
+  for (uint32_t i = nc; i < nt; i += VW) {
+    const uint32_t b = i - nc;
+    vd x = (MODE == 0 || MODE == 3) ? vset(0.0) : vld(tb + b);
+#pragma GCC unroll 4
+    for (int k = 0; k < G; ++k) x = vfma(vld(c[k] + i), v[k], x);
+    if (MODE <= 1) {
+      vst(tb + b, x);
+    } else {
+#pragma GCC unroll 4
+      for (int q = 0; q < VW; ++q) y[rw[b + (uint32_t)q]] -= x[q];
+    }
   }
 }
 
-static inline __attribute__((always_inline)) void bwd_group(double *restrict t,
+/* Backward (groups left to right): on entry d = y_J, tb = -x_R.  Column j's output is
+ * the dot product of column j (rows >= j) with [d; tb], so a group reads rows >= j only
+ * and writes its own rows after its dot products. */
+static inline __attribute__((always_inline)) void bwd_group(double *restrict d,
+                                                            const double *restrict tb,
                                                             const double *restrict B,
-                                                            uint32_t nt, uint32_t j,
-                                                            const int G) {
+                                                            uint32_t nc, uint32_t nt,
+                                                            uint32_t j, const int G) {
   const double *c[4];
 #pragma GCC unroll 4
   for (int k = 0; k < G; ++k) c[k] = B + (size_t)(j + (uint32_t)k) * nt;
   vd a[4];
 #pragma GCC unroll 4
   for (int k = 0; k < G; ++k) a[k] = vset(0.0);
-  for (uint32_t i = j + (uint32_t)G; i < nt; i += VW) {
-    const vd x = vld(t + i);
+  for (uint32_t i = j + (uint32_t)G; i < nc; i += VW) {
+    const vd x = vld(d + i);
 #pragma GCC unroll 4
     for (int k = 0; k < G; ++k) a[k] = vfma(vld(c[k] + i), x, a[k]);
   }
+  for (uint32_t i = nc; i < nt; i += VW) {
+    const vd x = vld(tb + (i - nc));
 #pragma GCC unroll 4
-  for (int k = G - 1; k >= 0; --k) {
-    double r = t[j + (uint32_t)k] - hsum(a[k]);
+    for (int k = 0; k < G; ++k) a[k] = vfma(vld(c[k] + i), x, a[k]);
+  }
+  double r[4];
 #pragma GCC unroll 4
-    for (int q = k + 1; q < G; ++q) r -= c[k][j + (uint32_t)q] * t[j + (uint32_t)q];
-    t[j + (uint32_t)k] = r * c[k][j + (uint32_t)k];
+  for (int k = 0; k < G; ++k) {
+    double s = hsum(a[k]);
+#pragma GCC unroll 4
+    for (int q = G - 1; q >= k; --q) s += c[k][j + (uint32_t)q] * d[j + (uint32_t)q];
+    r[k] = s;
+  }
+#pragma GCC unroll 4
+  for (int k = 0; k < G; ++k) d[j + (uint32_t)k] = r[k];
+}
+
+/* one forward group of width w (1..4) in the given mode */
+static inline __attribute__((always_inline)) void fwd_w(double *restrict d, double *restrict tb,
+                                                        double *restrict y,
+                                                        const uint32_t *restrict rw,
+                                                        const double *restrict B, uint32_t nc,
+                                                        uint32_t nt, uint32_t j, uint32_t w,
+                                                        const int MODE) {
+  switch (w) {
+    case 4: fwd_group(d, tb, y, rw, B, nc, nt, j, 4, MODE); break;
+    case 3: fwd_group(d, tb, y, rw, B, nc, nt, j, 3, MODE); break;
+    case 2: fwd_group(d, tb, y, rw, B, nc, nt, j, 2, MODE); break;
+    default: fwd_group(d, tb, y, rw, B, nc, nt, j, 1, MODE); break;
   }
 }
 
 void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double *b,
                       double *x, double *work) {
   const uint32_t n = sym->n, ns = sym->ns;
-  /* y[0..n) the solution being built, y[n] the dummy row (stays 0), t the block buffer */
+  /* y[0..n) the solution being built, y[n] the dummy row (stays 0), t the rows below */
   double *restrict y = work, *restrict t = work + n + 1;
   if (sym->identity)
     memcpy(y, b, sizeof(double) * n);
@@ -120,26 +176,25 @@ void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double
   /* forward: L y = b */
   for (uint32_t J = 0; J < ns; ++J) {
     const uint32_t f = first[J], nc = first[J + 1] - f;
-    const uint32_t r0 = srow[J], nr = srow[J + 1] - r0, nt = nc + nr;
+    const uint32_t r0 = srow[J], nt = nc + (srow[J + 1] - r0);
     const double *restrict B = val + sval[J];
     const uint32_t *restrict rw = rows + r0;
-    for (uint32_t k = 0; k < nc; ++k) t[k] = y[f + k];
-    for (uint32_t k = nc; k < nt; ++k) t[k] = 0.0;
+    double *restrict d = y + f;
     const uint32_t r = nc & 3u;
-    switch (r) {
-      case 3: fwd_group(t, B, nt, 0, 3); break;
-      case 2: fwd_group(t, B, nt, 0, 2); break;
-      case 1: fwd_group(t, B, nt, 0, 1); break;
-      default: break;
-    }
-    for (uint32_t j = r; j < nc; j += 4) fwd_group(t, B, nt, j, 4);
-    for (uint32_t k = 0; k < nc; ++k) y[f + k] = t[k];
-    const double *restrict tb = t + nc;
-    for (uint32_t k = 0; k < nr; k += 4) {
-      y[rw[k]] += tb[k];
-      y[rw[k + 1]] += tb[k + 1];
-      y[rw[k + 2]] += tb[k + 2];
-      y[rw[k + 3]] += tb[k + 3];
+    /* groups right to left: [nc-4, nc), ..., [r, r+4), then [0, r) */
+    if (nc <= 4) {
+      fwd_w(d, t, y, rw, B, nc, nt, 0, nc, 3);
+    } else {
+      uint32_t j = nc - 4;
+      fwd_group(d, t, y, rw, B, nc, nt, j, 4, 0);
+      while (j >= r + 4) {
+        j -= 4;
+        if (j == 0)
+          fwd_group(d, t, y, rw, B, nc, nt, 0, 4, 2);
+        else
+          fwd_group(d, t, y, rw, B, nc, nt, j, 4, 1);
+      }
+      if (r) fwd_w(d, t, y, rw, B, nc, nt, 0, r, 2);
     }
     y[n] = 0.0;
   }
@@ -149,23 +204,21 @@ void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double
     const uint32_t r0 = srow[J], nr = srow[J + 1] - r0, nt = nc + nr;
     const double *restrict B = val + sval[J];
     const uint32_t *restrict rw = rows + r0;
-    for (uint32_t k = 0; k < nc; ++k) t[k] = y[f + k];
-    double *restrict tb = t + nc;
+    double *restrict d = y + f;
     for (uint32_t k = 0; k < nr; k += 4) {
-      tb[k] = y[rw[k]];
-      tb[k + 1] = y[rw[k + 1]];
-      tb[k + 2] = y[rw[k + 2]];
-      tb[k + 3] = y[rw[k + 3]];
+      t[k] = -y[rw[k]];
+      t[k + 1] = -y[rw[k + 1]];
+      t[k + 2] = -y[rw[k + 2]];
+      t[k + 3] = -y[rw[k + 3]];
     }
     const uint32_t r = nc & 3u;
-    for (uint32_t j = nc; j >= r + 4; j -= 4) bwd_group(t, B, nt, j - 4, 4);
     switch (r) {
-      case 3: bwd_group(t, B, nt, 0, 3); break;
-      case 2: bwd_group(t, B, nt, 0, 2); break;
-      case 1: bwd_group(t, B, nt, 0, 1); break;
+      case 3: bwd_group(d, t, B, nc, nt, 0, 3); break;
+      case 2: bwd_group(d, t, B, nc, nt, 0, 2); break;
+      case 1: bwd_group(d, t, B, nc, nt, 0, 1); break;
       default: break;
     }
-    for (uint32_t k = 0; k < nc; ++k) y[f + k] = t[k];
+    for (uint32_t j = r; j < nc; j += 4) bwd_group(d, t, B, nc, nt, j, 4);
   }
   if (sym->identity)
     memcpy(x, y, sizeof(double) * n);
