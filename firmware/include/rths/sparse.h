@@ -22,9 +22,10 @@
  *  - elimination tree, postorder, column counts, fundamental supernodes and relaxed
  *    amalgamation (explicit zeros in exchange for larger dense blocks);
  *  - a left-looking supernodal numeric factorization;
- *  - solve: per supernode one dense column block [L_JJ; L_RJ] (column-major, the
- *    diagonal stores 1/L_jj), forward = column axpys, backward = column dot products,
- *    both over contiguous memory.
+ *  - solve: per supernode one dense column block in partitioned-inverse form
+ *    [L_JJ^-1; L_RJ L_JJ^-1] (column-major), forward = column axpys, backward = column
+ *    dot products, both over contiguous memory and without a triangular recurrence
+ *    inside a block.
  */
 #ifndef RTHS_SPARSE_H
 #define RTHS_SPARSE_H

@@ -73,38 +73,38 @@ static inline __attribute__((always_inline)) void fwd_group(double *restrict d,
                                                             uint32_t nc, uint32_t nt,
                                                             uint32_t j, const int G,
                                                             const int MODE) {
-  const double *c[4];
-  double sv[4];
-#pragma GCC unroll 4
+  const double *c[8];
+  double sv[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) {
     c[k] = B + (size_t)(j + (uint32_t)k) * nt;
     sv[k] = d[j + (uint32_t)k];
   }
-#pragma GCC unroll 4
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) {
     double r = c[0][j + (uint32_t)k] * sv[0];
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int q = 1; q <= k; ++q) r += c[q][j + (uint32_t)k] * sv[q];
     d[j + (uint32_t)k] = r;
   }
-  vd v[4];
-#pragma GCC unroll 4
+  vd v[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) v[k] = vset(sv[k]);
   for (uint32_t i = j + (uint32_t)G; i < nc; i += VW) {
     vd x = vld(d + i);
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int k = 0; k < G; ++k) x = vfma(vld(c[k] + i), v[k], x);
     vst(d + i, x);
   }
   for (uint32_t i = nc; i < nt; i += VW) {
     const uint32_t b = i - nc;
     vd x = (MODE == 0 || MODE == 3) ? vset(0.0) : vld(tb + b);
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int k = 0; k < G; ++k) x = vfma(vld(c[k] + i), v[k], x);
     if (MODE <= 1) {
       vst(tb + b, x);
     } else {
-#pragma GCC unroll 4
+#pragma GCC unroll 8
       for (int q = 0; q < VW; ++q) y[rw[b + (uint32_t)q]] -= x[q];
     }
   }
@@ -115,38 +115,49 @@ static inline __attribute__((always_inline)) void fwd_group(double *restrict d,
  * and writes its own rows after its dot products. */
 static inline __attribute__((always_inline)) void bwd_group(double *restrict d,
                                                             const double *restrict tb,
+                                                            const double *restrict y,
+                                                            const uint32_t *restrict rw,
                                                             const double *restrict B,
                                                             uint32_t nc, uint32_t nt,
-                                                            uint32_t j, const int G) {
-  const double *c[4];
-#pragma GCC unroll 4
+                                                            uint32_t j, const int G,
+                                                            const int GATHER) {
+  const double *c[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) c[k] = B + (size_t)(j + (uint32_t)k) * nt;
-  vd a[4];
-#pragma GCC unroll 4
+  vd a[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) a[k] = vset(0.0);
   for (uint32_t i = j + (uint32_t)G; i < nc; i += VW) {
     const vd x = vld(d + i);
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int k = 0; k < G; ++k) a[k] = vfma(vld(c[k] + i), x, a[k]);
   }
   for (uint32_t i = nc; i < nt; i += VW) {
-    const vd x = vld(tb + (i - nc));
-#pragma GCC unroll 4
+    vd x;
+    if (GATHER) { /* the only group: -x_R straight from y */
+#pragma GCC unroll 8
+      for (int q = 0; q < VW; ++q) x[q] = -y[rw[i - nc + (uint32_t)q]];
+    } else {
+      x = vld(tb + (i - nc));
+    }
+#pragma GCC unroll 8
     for (int k = 0; k < G; ++k) a[k] = vfma(vld(c[k] + i), x, a[k]);
   }
-  double r[4];
-#pragma GCC unroll 4
+  double r[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) {
     double s = hsum(a[k]);
-#pragma GCC unroll 4
+#pragma GCC unroll 8
     for (int q = G - 1; q >= k; --q) s += c[k][j + (uint32_t)q] * d[j + (uint32_t)q];
     r[k] = s;
   }
-#pragma GCC unroll 4
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) d[j + (uint32_t)k] = r[k];
 }
 
-/* one forward group of width w (1..4) in the given mode */
+/* one group of width w (1..8): forward in the given mode, backward */
+#define FWD_CASE(W) \
+  case W: fwd_group(d, tb, y, rw, B, nc, nt, j, W, MODE); break;
 static inline __attribute__((always_inline)) void fwd_w(double *restrict d, double *restrict tb,
                                                         double *restrict y,
                                                         const uint32_t *restrict rw,
@@ -154,12 +165,32 @@ static inline __attribute__((always_inline)) void fwd_w(double *restrict d, doub
                                                         uint32_t nt, uint32_t j, uint32_t w,
                                                         const int MODE) {
   switch (w) {
-    case 4: fwd_group(d, tb, y, rw, B, nc, nt, j, 4, MODE); break;
-    case 3: fwd_group(d, tb, y, rw, B, nc, nt, j, 3, MODE); break;
-    case 2: fwd_group(d, tb, y, rw, B, nc, nt, j, 2, MODE); break;
+    FWD_CASE(8) FWD_CASE(7) FWD_CASE(6) FWD_CASE(5) FWD_CASE(4) FWD_CASE(3) FWD_CASE(2)
     default: fwd_group(d, tb, y, rw, B, nc, nt, j, 1, MODE); break;
   }
 }
+#define BWD_CASE(W) \
+  case W: bwd_group(d, tb, y, rw, B, nc, nt, j, W, GATHER); break;
+static inline __attribute__((always_inline)) void bwd_w(double *restrict d,
+                                                        const double *restrict tb,
+                                                        const double *restrict y,
+                                                        const uint32_t *restrict rw,
+                                                        const double *restrict B, uint32_t nc,
+                                                        uint32_t nt, uint32_t j, uint32_t w,
+                                                        const int GATHER) {
+  switch (w) {
+    BWD_CASE(8) BWD_CASE(7) BWD_CASE(6) BWD_CASE(5) BWD_CASE(4) BWD_CASE(3) BWD_CASE(2)
+    default: bwd_group(d, tb, y, rw, B, nc, nt, j, 1, GATHER); break;
+  }
+}
+
+/* column-group widths of the forward and backward passes (4 or 8) */
+#ifndef FW
+#define FW 4u
+#endif
+#ifndef BW
+#define BW 4u
+#endif
 
 void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double *b,
                       double *x, double *work) {
@@ -180,19 +211,19 @@ void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double
     const double *restrict B = val + sval[J];
     const uint32_t *restrict rw = rows + r0;
     double *restrict d = y + f;
-    const uint32_t r = nc & 3u;
-    /* groups right to left: [nc-4, nc), ..., [r, r+4), then [0, r) */
-    if (nc <= 4) {
+    const uint32_t r = nc & (FW - 1u);
+    /* groups right to left: [nc-FW, nc), ..., [r, r+FW), then [0, r) */
+    if (nc <= FW) {
       fwd_w(d, t, y, rw, B, nc, nt, 0, nc, 3);
     } else {
-      uint32_t j = nc - 4;
-      fwd_group(d, t, y, rw, B, nc, nt, j, 4, 0);
-      while (j >= r + 4) {
-        j -= 4;
+      uint32_t j = nc - FW;
+      fwd_group(d, t, y, rw, B, nc, nt, j, FW, 0);
+      while (j >= r + FW) {
+        j -= FW;
         if (j == 0)
-          fwd_group(d, t, y, rw, B, nc, nt, 0, 4, 2);
+          fwd_group(d, t, y, rw, B, nc, nt, 0, FW, 2);
         else
-          fwd_group(d, t, y, rw, B, nc, nt, j, 4, 1);
+          fwd_group(d, t, y, rw, B, nc, nt, j, FW, 1);
       }
       if (r) fwd_w(d, t, y, rw, B, nc, nt, 0, r, 2);
     }
@@ -205,20 +236,19 @@ void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double
     const double *restrict B = val + sval[J];
     const uint32_t *restrict rw = rows + r0;
     double *restrict d = y + f;
+    if (nc <= BW) {
+      bwd_w(d, t, y, rw, B, nc, nt, 0, nc, 1);
+      continue;
+    }
     for (uint32_t k = 0; k < nr; k += 4) {
       t[k] = -y[rw[k]];
       t[k + 1] = -y[rw[k + 1]];
       t[k + 2] = -y[rw[k + 2]];
       t[k + 3] = -y[rw[k + 3]];
     }
-    const uint32_t r = nc & 3u;
-    switch (r) {
-      case 3: bwd_group(d, t, B, nc, nt, 0, 3); break;
-      case 2: bwd_group(d, t, B, nc, nt, 0, 2); break;
-      case 1: bwd_group(d, t, B, nc, nt, 0, 1); break;
-      default: break;
-    }
-    for (uint32_t j = r; j < nc; j += 4) bwd_group(d, t, B, nc, nt, j, 4);
+    const uint32_t r = nc & (BW - 1u);
+    if (r) bwd_w(d, t, y, rw, B, nc, nt, 0, r, 0);
+    for (uint32_t j = r; j < nc; j += BW) bwd_group(d, t, y, rw, B, nc, nt, j, BW, 0);
   }
   if (sym->identity)
     memcpy(x, y, sizeof(double) * n);
