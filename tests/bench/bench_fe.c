@@ -63,7 +63,8 @@ static double bytes_in_use(void) {
   b += 12.0 * (double)(sym->n + 1) * 3.0;                                    /* symbolic */
   b += 12.0 * (double)(M.K_lin_r.nnz + M.K_lin_n.nnz + M.K_nl_r.nnz);
   b += 8.0 * 20.0 * n;                                                        /* vectors */
-  b += (double)M.n_nl * (2.0 * sizeof(rths_fe_elem_state) + sizeof(rths_fe_elem) + 96.0);
+  b += (double)M.n_nl * (2.0 * sizeof(rths_fe_elem_state) + sizeof(rths_fe_elem) + 96.0 +
+                         sizeof(rths_fe_hinge));
   b += 2.0 * sizeof(rths_mat_state) * (double)M.n_slots;
   return b;
 }

@@ -7,11 +7,14 @@
  *    equals the same spring as a model element, for both weightings;
  *  - constraint chains are resolved (same trajectory as the unchained formulation);
  *  - linear elements assembled into K_lin give the trajectory of the element loop;
+ *  - the compact zeroLength/Steel01 hinge path gives bit for bit the general element
+ *    path's trajectory, recorders and committed states, through yielding;
  *  - 0 heap calls per step.  (OpenSees comparisons: tests/fe/test_fe_opensees.py.) */
 #include <stdlib.h>
 #include <string.h>
 
 #include "alloc_hook.h"
+#include "fe_frame.h"
 #include "testutil.h"
 #include "rths/exec_fe.h"
 #include "rths/fe_model.h"
@@ -473,6 +476,62 @@ static void test_step_no_heap(void **st) {
   assert_int_equal(alloc_hook_stop(), 0);
 }
 
+/* the compact hinge path (fe_model.c hinge_trial) against the general element path on the
+ * same frame: every recorder of every step and the committed states bit for bit */
+#define HSTEPS 1500
+static double rec_fast[HSTEPS][4], rec_gen[HSTEPS][4];
+static void run_hinge_frame(rths_fe_model *m, int general, double (*out)[4]) {
+  rths_fe_error err;
+  assert_ok(rths_fe_prepare(m, &D, &err));
+  assert_true(m->n_fast > 0);
+  if (general)
+    for (uint32_t p = 0; p < m->n_nl; ++p) m->hinge[p].fast = 0;
+  rths_exec_fe_config c = config(RTHS_INT_KR_ALPHA, 1.0 / 1024.0, 0.8, RTHS_INT_SP_DISP,
+                                 RTHS_EXEC_FE_SPARSE);
+  assert_ok(rths_exec_fe_prepare(&X, m, &SP, NULL, &c, NULL));
+  double d[RTHS_MAX_ACT], f[RTHS_MAX_ACT] = {0}, rec[RTHS_FE_MAX_RECORDERS];
+  assert_ok(rths_exec_fe_start(&X, f));
+  for (uint32_t s = 0; s < HSTEPS; ++s) {
+    assert_ok(rths_exec_fe_predict(&X, d));
+    assert_ok(rths_exec_fe_correct(&X, f));
+    rths_exec_fe_record(&X, rec);
+    memcpy(out[s], rec, sizeof out[s]);
+  }
+}
+
+static void test_fast_hinges_bit_identical(void **st) {
+  (void)st;
+  const uint32_t hinges = fe_frame_build(&D, 4, 3, 2);
+  assert_int_equal(hinges, 12);
+  /* recorders: roof ux (fe_frame), a hinge's moment, rotation and global force */
+  uint32_t hz = 0;
+  while (D.elems[hz].d.type != RTHS_FE_ZERO_LENGTH) ++hz;
+  D.rec[1] = (rths_fe_recorder){RTHS_FE_REC_ELEM_BASIC, hz, 0, 0};
+  D.rec[2] = (rths_fe_recorder){RTHS_FE_REC_ELEM_DEF, hz, 0, 0};
+  D.rec[3] = (rths_fe_recorder){RTHS_FE_REC_ELEM_FORCE, hz, 5, 0};
+  D.n_rec = 4;
+  run_hinge_frame(&M, 0, rec_fast);
+  run_hinge_frame(&M2, 1, rec_gen);
+  assert_int_equal(M.n_fast, hinges);
+  assert_memory_equal(rec_fast, rec_gen, sizeof rec_fast);
+  /* it yielded: the hinge moment reached My */
+  double mmax = 0.0;
+  for (uint32_t s = 0; s < HSTEPS; ++s) mmax = fmax(mmax, fabs(rec_fast[s][1]));
+  assert_true(mmax >= 0.999 * D.mats[0].p[RTHS_MAT_S01_FY]);
+  /* committed states of every hinge, field by field */
+  for (uint32_t p = 0; p < M.n_nl; ++p) {
+    const rths_fe_elem_state *a = &M.st[M.cur][p], *b = &M2.st[M2.cur][p];
+    assert_memory_equal(a->ue, b->ue, sizeof a->ue);
+    assert_memory_equal(a->v, b->v, sizeof a->v);
+    assert_memory_equal(a->q, b->q, sizeof a->q);
+    assert_memory_equal(M.fe[M.cur][p], M2.fe[M2.cur][p], sizeof M.fe[0][0]);
+    const rths_mat_state *x = a->slot, *y = b->slot;
+    assert_true(x->strain == y->strain && x->strain_rate == y->strain_rate &&
+                x->stress == y->stress && x->tangent == y->tangent);
+    assert_memory_equal(&x->h.s01, &y->h.s01, 4 * sizeof(double) + sizeof(int32_t));
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_bad_descriptions_named),
@@ -480,6 +539,7 @@ int main(void) {
       cmocka_unit_test(test_dense_sparse_same_trajectory),
       cmocka_unit_test(test_actuator_equals_model_spring),
       cmocka_unit_test(test_chains_and_merging),
+      cmocka_unit_test(test_fast_hinges_bit_identical),
       cmocka_unit_test(test_step_no_heap),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -216,6 +216,15 @@ typedef struct {
   double scale;
 } rths_fe_act_prep;
 
+/* A looped zeroLength element with one Steel01 direction, compact for the per-step loop
+ * (fe_model.c): its deformation row, equations and material. */
+typedef struct {
+  double r[6];       /* row tz[0] of the deformation-displacement map */
+  int32_t eq[6];     /* equations of the element DOFs, -1 fixed */
+  uint32_t mat;      /* material (index in mats[]) */
+  uint32_t fast;     /* 1: this looped element takes the compact path */
+} rths_fe_hinge;
+
 typedef struct {
   uint32_t prepared;
   uint32_t n_nodes, n_eq, n_elems, n_nl, n_rayleigh_nl;
@@ -237,6 +246,8 @@ typedef struct {
   uint8_t el_linear[RTHS_FE_MAX_ELEMS];
   uint32_t nl[RTHS_FE_MAX_ELEMS];     /* indices of the nonlinear elements */
   uint32_t nl_pos[RTHS_FE_MAX_ELEMS]; /* element -> position in nl (UINT32_MAX: linear) */
+  uint32_t n_fast;                    /* looped elements on the compact hinge path */
+  rths_fe_hinge hinge[RTHS_FE_MAX_ELEMS]; /* by nl position (fast = 0: general path) */
   uint32_t cur;                       /* bank of the committed states (0 / 1) */
   rths_fe_elem_state st[2][RTHS_FE_MAX_ELEMS]; /* by nl position */
   double fe[2][RTHS_FE_MAX_ELEMS][6];          /* element force of the state, by nl position */

@@ -16,6 +16,7 @@
 #include "rths/fe_model.h"
 #include "rths/la.h"
 #include "rths/units.h"
+#include "../mat/mat_impl.h"
 
 /* ---- configuration-time scratch ------------------------------------------------------- */
 static rths_mat_desc s_mats[RTHS_FE_MAX_MATS];
@@ -674,6 +675,15 @@ rths_status rths_fe_prepare(rths_fe_model *m, const rths_fe_desc *d, rths_fe_err
       rths_fe_elem_init(&m->el[e], &m->st[b][pos]);
     }
     off += ns;
+    if (er->d.type == RTHS_FE_ZERO_LENGTH && er->d.n_dir == 1 && ns == 1 &&
+        m->mats[er->d.mat[0]].type == RTHS_MAT_STEEL01) {
+      rths_fe_hinge *h = &m->hinge[pos];
+      memcpy(h->r, m->el[e].tz[0], sizeof h->r);
+      memcpy(h->eq, m->el_eq[e], sizeof h->eq);
+      h->mat = er->d.mat[0];
+      h->fast = 1;
+      m->n_fast++;
+    }
     if (rths_fe_elem_rayleigh(&m->el[e])) m->n_rayleigh_nl++;
     if (elem_rate(&er->d, m->mats)) m->has_rate = 1;
   }
@@ -769,6 +779,59 @@ rths_la_csr rths_fe_K_lin(const rths_fe_model *m, int rayleigh) {
 
 /* ---- per step ---------------------------------------------------------------------------- */
 
+/* The trial of a looped zeroLength element with one Steel01 direction, the same
+ * operations as rths_fe_elem_trial -> rths_fe_link_trial -> rths_mat_trial in the same
+ * order (bit-identical results), without their copies of the whole element and material
+ * states: of the trial state only what these write differs from the committed one (the
+ * rest was set equal in both banks at init and nothing else writes it).  Returns 0 when
+ * a value is not finite: the caller then runs the general path, which reports it. */
+static int hinge_trial(rths_fe_model *m, uint32_t p, uint32_t c, uint32_t t,
+                       const double *restrict u, const double *restrict v, double *restrict Q) {
+  const rths_fe_hinge *h = &m->hinge[p];
+  const double *r = h->r;
+  double ue[6], ve[6];
+  for (int k = 0; k < 6; ++k) {
+    const int32_t q = h->eq[k];
+    ue[k] = (q >= 0) ? u[q] : 0.0;
+    ve[k] = (q >= 0) ? v[q] : 0.0;
+  }
+  const double strain = r[0] * ue[0] + r[1] * ue[1] + r[2] * ue[2] + r[3] * ue[3] +
+                        r[4] * ue[4] + r[5] * ue[5];
+  const double rate = r[0] * ve[0] + r[1] * ve[1] + r[2] * ve[2] + r[3] * ve[3] +
+                      r[4] * ve[4] + r[5] * ve[5];
+  if (!isfinite(strain) || !isfinite(rate)) return 0;
+  const rths_fe_elem_state *sc = &m->st[c][p];
+  rths_fe_elem_state *st = &m->st[t][p];
+  const rths_mat_state *mc = sc->slot;
+  rths_mat_state *mt = st->slot;
+  const double *pp = m->mats[h->mat].p;
+  const rths_mat_committed cc = {mc->strain, mc->strain_rate, mc->stress, mc->tangent, &mc->h};
+  double eps_t, sig, tan;
+  rths_mat_hist ht;
+  ht.s01 = mc->h.s01;
+  rths_mat_steel01_step(pp[RTHS_MAT_S01_FY], pp[RTHS_MAT_S01_E0], pp[RTHS_MAT_S01_B],
+                        pp[RTHS_MAT_S01_A1], pp[RTHS_MAT_S01_A2], pp[RTHS_MAT_S01_A3],
+                        pp[RTHS_MAT_S01_A4], &cc, &ht, strain, &eps_t, &sig, &tan);
+  if (!isfinite(sig) || !isfinite(tan)) return 0;
+  double fe[6];
+  for (int k = 0; k < 6; ++k) {
+    fe[k] = 0.0 + r[k] * sig;
+    if (!isfinite(fe[k])) return 0;
+  }
+  mt->strain = eps_t;
+  mt->stress = sig;
+  mt->tangent = tan;
+  mt->strain_rate = rate;
+  mt->h.s01 = ht.s01;
+  st->v[0] = strain;
+  st->q[0] = sig;
+  memcpy(st->ue, ue, sizeof st->ue);
+  memcpy(m->fe[t][p], fe, sizeof fe);
+  for (int k = 0; k < 6; ++k)
+    if (h->eq[k] >= 0) Q[h->eq[k]] += fe[k];
+  return 1;
+}
+
 rths_status rths_fe_internal_force(rths_fe_model *m, const double *u, const double *v,
                                    double dt, int rayleigh, double *Q) {
   if (!m || !u || !v || !Q) return RTHS_E_NULL;
@@ -806,6 +869,7 @@ rths_status rths_fe_internal_force(rths_fe_model *m, const double *u, const doub
   }
   const uint32_t c = m->cur, t = 1u - c;
   for (uint32_t p = 0; p < m->n_nl; ++p) {
+    if (m->hinge[p].fast && hinge_trial(m, p, c, t, u, v, Q)) continue;
     const uint32_t e = m->nl[p];
     const int32_t *eq = m->el_eq[e];
     double ue[6], ve[6], *fe = m->fe[t][p];
