@@ -233,14 +233,82 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
   return RTHS_OK;
 }
 
+/* The displacement-weighted correct with the load at the evaluation point (OpenSees'
+ * KRAlphaExplicit form, the FE path's default), in two fused passes: b = F - Q - p with
+ * the finiteness of F and Q and their copies into the new bank; after the solve the
+ * update of q, p, a with the finiteness of q and p.  Explicit vectors keep both passes
+ * vectorized with the checks in them (x - x is 0 for finite x, NaN otherwise: a lane-wise
+ * sum is 0 exactly when all were finite, in any order).  The same values as the general
+ * code below, bit for bit, and the same codes (RTHS_E_NONFINITE before anything changes). */
+typedef double v4d __attribute__((vector_size(32)));
+static inline v4d ld4(const double *p) {
+  v4d r;
+  memcpy(&r, p, sizeof r);
+  return r;
+}
+static inline void st4(double *p, v4d x) { memcpy(p, &x, sizeof x); }
+static inline int lanes_zero(v4d s) { return ((s[0] + s[1]) + (s[2] + s[3])) == 0.0; }
+
+static rths_status correct_disp_eval(rths_int_sp *it, const double *restrict Q_eval,
+                                     const double *restrict F_next) {
+  const uint32_t n = it->n, c = it->cur, t = 1u - c;
+  double *restrict b = it->b, *restrict y = it->y;
+  const double *restrict p = it->p[c];
+  double *restrict Ft = it->F[t], *restrict Qt = it->Q[t];
+  v4d chk = {0.0, 0.0, 0.0, 0.0};
+  uint32_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const v4d f = ld4(F_next + i), q = ld4(Q_eval + i);
+    chk += (f - f) + (q - q);
+    st4(b + i, f - q - ld4(p + i));
+    st4(Ft + i, f);
+    st4(Qt + i, q);
+  }
+  double chs = 0.0;
+  for (; i < n; ++i) {
+    chs += (F_next[i] - F_next[i]) + (Q_eval[i] - Q_eval[i]);
+    b[i] = F_next[i] - Q_eval[i] - p[i];
+    Ft[i] = F_next[i];
+    Qt[i] = Q_eval[i];
+  }
+  if (!lanes_zero(chk) || !(chs == 0.0)) return RTHS_E_NONFINITE; /* nothing used yet */
+  rths_la_sp_solve(&it->sym, it->P, b, y, it->work);
+  const double c2 = it->c2, ic1 = 1.0 / it->c1;
+  const double *restrict m = it->m, *restrict minv = it->minv, *restrict q = it->q[c];
+  double *restrict p1 = it->p[t], *restrict q1 = it->q[t], *restrict a1 = it->a[t];
+  const v4d vc2 = {c2, c2, c2, c2}, vic1 = {ic1, ic1, ic1, ic1};
+  v4d chk2 = {0.0, 0.0, 0.0, 0.0};
+  for (i = 0; i + 4 <= n; i += 4) {
+    const v4d yy = ld4(y + i);
+    const v4d qn = ld4(q + i) + yy, pn = ld4(p + i) + (ld4(b + i) - vc2 * ld4(m + i) * yy) * vic1;
+    chk2 += (qn - qn) + (pn - pn);
+    st4(q1 + i, qn);
+    st4(p1 + i, pn);
+    st4(a1 + i, pn * ld4(minv + i));
+  }
+  double chs2 = 0.0;
+  for (; i < n; ++i) {
+    const double qn = q[i] + y[i], pn = p[i] + (b[i] - c2 * m[i] * y[i]) * ic1;
+    chs2 += (qn - qn) + (pn - pn);
+    q1[i] = qn;
+    p1[i] = pn;
+    a1[i] = pn * minv[i];
+  }
+  if (!lanes_zero(chk2) || !(chs2 == 0.0)) return RTHS_E_INT_DIVERGED;
+  it->phase = RTHS_INT_PH_CORRECTED;
+  return RTHS_OK;
+}
+
 static rths_status correct(rths_int_sp *it, const double *restrict Q_eval,
                            const double *restrict F_next, int at_eval) {
   if (!it || !Q_eval || !F_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_PREDICTED) return RTHS_E_INT_SEQUENCE;
   const uint32_t n = it->n, c = it->cur, t = 1u - c;
-  if (!all_finite(n, Q_eval) || !all_finite(n, F_next)) return RTHS_E_NONFINITE;
   double *restrict b = it->b, *restrict y = it->y;
+  if (it->cfg.kind != RTHS_INT_NEWMARK_EXPLICIT && it->weighting == RTHS_INT_SP_DISP && at_eval)
+    return correct_disp_eval(it, Q_eval, F_next);
+  if (!all_finite(n, Q_eval) || !all_finite(n, F_next)) return RTHS_E_NONFINITE;
   if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
     for (uint32_t i = 0; i < n; ++i) b[i] = F_next[i] - Q_eval[i];
     rths_la_sp_solve(&it->sym, it->P, b, it->a[t], it->work);

@@ -931,14 +931,20 @@ double rths_fe_series_value(const rths_fe_model *m, uint32_t k, double t) {
 void rths_fe_load(const rths_fe_model *m, double t, double *F) {
   if (!m || !F) return;
   const uint32_t n = m->n_eq;
-  for (uint32_t i = 0; i < n; ++i) F[i] = 0.0;
+  int zero = 1; /* F still all zeros: the first excitation writes 0 - M iota ag directly */
   for (uint32_t k = 0; k < m->n_excite; ++k) {
     const double ag = m->excite[k].factor * rths_fe_series_value(m, m->excite[k].series, t);
     if (ag == 0.0) continue;
     const double *restrict mi = m->miota[k];
     double *restrict FF = F;
-    for (uint32_t i = 0; i < n; ++i) FF[i] -= mi[i] * ag;
+    if (zero)
+      for (uint32_t i = 0; i < n; ++i) FF[i] = 0.0 - mi[i] * ag;
+    else
+      for (uint32_t i = 0; i < n; ++i) FF[i] -= mi[i] * ag;
+    zero = 0;
   }
+  if (zero)
+    for (uint32_t i = 0; i < n; ++i) F[i] = 0.0;
   for (uint32_t k = 0; k < m->n_patterns; ++k) {
     const double g = rths_fe_series_value(m, m->patterns[k].series, t);
     if (g == 0.0) continue;
