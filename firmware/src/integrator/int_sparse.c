@@ -186,6 +186,15 @@ rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v
   return RTHS_OK;
 }
 
+typedef double v4d __attribute__((vector_size(32)));
+static inline v4d ld4(const double *p) {
+  v4d r;
+  memcpy(&r, p, sizeof r);
+  return r;
+}
+static inline void st4(double *p, v4d x) { memcpy(p, &x, sizeof x); }
+static inline int lanes_zero(v4d s) { return ((s[0] + s[1]) + (s[2] + s[3])) == 0.0; }
+
 rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
   if (!it || !u_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
@@ -209,14 +218,33 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
     const double *restrict q = it->q[c];
     const double c2 = dt * dt * it->c_u2, c1 = it->c1;
     if (it->weighting == RTHS_INT_SP_DISP) {
-      for (uint32_t i = 0; i < n; ++i) {
+      /* one pass with the finiteness check of u1 (explicit vectors, see correct_disp_eval) */
+      const v4d vdt = {dt, dt, dt, dt}, vc2 = {c2, c2, c2, c2}, vc1 = {c1, c1, c1, c1};
+      v4d chk = {0.0, 0.0, 0.0, 0.0};
+      uint32_t i = 0;
+      for (; i + 4 <= n; i += 4) {
+        const v4d vv = ld4(v + i), qq = ld4(q + i), uu = ld4(u + i);
+        const v4d du = vdt * vv + vc2 * qq, dv = vdt * qq, x = uu + du;
+        chk += x - x;
+        st4(u1 + i, x);
+        st4(u_next + i, x);
+        st4(v1 + i, vv + dv);
+        st4(ue + i, uu + vc1 * du);
+        st4(ve + i, vv + vc1 * dv);
+      }
+      double chs = 0.0;
+      for (; i < n; ++i) {
         const double du = dt * v[i] + c2 * q[i], dv = dt * q[i];
         u1[i] = u[i] + du;
+        chs += u1[i] - u1[i];
         u_next[i] = u1[i];
         v1[i] = v[i] + dv;
         ue[i] = u[i] + c1 * du;
         ve[i] = v[i] + c1 * dv;
       }
+      if (!lanes_zero(chk) || !(chs == 0.0)) return RTHS_E_INT_DIVERGED;
+      it->phase = RTHS_INT_PH_PREDICTED;
+      return RTHS_OK;
     } else {
       for (uint32_t i = 0; i < n; ++i) {
         const double x = u[i] + dt * v[i] + c2 * q[i], w = v[i] + dt * q[i];
@@ -240,15 +268,6 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
  * vectorized with the checks in them (x - x is 0 for finite x, NaN otherwise: a lane-wise
  * sum is 0 exactly when all were finite, in any order).  The same values as the general
  * code below, bit for bit, and the same codes (RTHS_E_NONFINITE before anything changes). */
-typedef double v4d __attribute__((vector_size(32)));
-static inline v4d ld4(const double *p) {
-  v4d r;
-  memcpy(&r, p, sizeof r);
-  return r;
-}
-static inline void st4(double *p, v4d x) { memcpy(p, &x, sizeof x); }
-static inline int lanes_zero(v4d s) { return ((s[0] + s[1]) + (s[2] + s[3])) == 0.0; }
-
 static rths_status correct_disp_eval(rths_int_sp *it, const double *restrict Q_eval,
                                      const double *restrict F_next) {
   const uint32_t n = it->n, c = it->cur, t = 1u - c;
