@@ -171,6 +171,30 @@ static void shape(uint32_t target, uint32_t min_hinges, uint32_t *S, uint32_t *B
   if (*hf > *S) *hf = *S;
 }
 
+/* the smallest frame of at least a target DOF count (the issue's sizes): stories
+ * round(0.65 bays) +- 1, at least min_hinges hinges (the fewest hinge floors, or one
+ * more, fine-tune the count) */
+static void shape_near(uint32_t target, uint32_t min_hinges, uint32_t *S, uint32_t *B,
+                       uint32_t *hf) {
+  uint32_t bd = UINT32_MAX;
+  *S = *B = *hf = 1;
+  for (uint32_t b = 2; b < 200; ++b)
+    for (int ds = -1; ds <= 1; ++ds) {
+      const int s0 = (int)floor(0.65 * b + 0.5) + ds;
+      if (s0 < 1) continue;
+      const uint32_t s = (uint32_t)s0, h0 = (min_hinges + 2 * b - 1) / (2 * b);
+      for (uint32_t h = h0; h <= h0 + 1 && h <= s; ++h) {
+        const uint32_t n = fe_frame_ndof(s, b, h);
+        if (n >= target && n - target < bd) {
+          bd = n - target;
+          *S = s;
+          *B = b;
+          *hf = h;
+        }
+      }
+    }
+}
+
 static void print_row(const result *r) {
   printf("| %u | %ux%u | %u | %llu | %u | %.2f | %.1f | %.1f | %.1f | %.0f | %.2f | %.1f |\n", r->n,
          r->stories, r->bays, r->hinges, (unsigned long long)r->factor, r->ns, r->mb_step,
@@ -202,7 +226,7 @@ static int cmd(rths_cmd c) {
 
 static int full_tick(uint32_t target, uint32_t ticks, uint32_t *n_out, double *med, double *p99) {
   uint32_t S, B, hf;
-  shape(target, 1000, &S, &B, &hf);
+  shape_near(target, 1000, &S, &B, &hf);
   fe_frame_build(&D, S, B, hf);
   D.n_act = 1;
   D.act[0].n_terms = 1;
@@ -297,7 +321,7 @@ int main(int argc, char **argv) {
     const char *ns = getenv("RTHS_FE_STEPS");
     const uint32_t steps = ns ? (uint32_t)atoi(ns) : 3000u;
     uint32_t S, B, hf;
-    shape(target, 1000, &S, &B, &hf);
+    shape_near(target, 1000, &S, &B, &hf);
     result r;
     if (run_frame(S, B, hf, steps > 20000 ? 20000 : steps, &r) != 0) return 1;
     print_row(&r);
@@ -317,7 +341,7 @@ int main(int argc, char **argv) {
   result rs[5];
   for (int k = 0; k < 5; ++k) {
     uint32_t S, B, hf;
-    shape(sizes[k], sizes[k] / 7, &S, &B, &hf);
+    shape_near(sizes[k], sizes[k] / 7, &S, &B, &hf);
     if (run_frame(S, B, hf, 3000, &rs[k]) != 0) return 1;
     print_row(&rs[k]);
   }
@@ -355,7 +379,7 @@ int main(int argc, char **argv) {
   /* kernel breakdown at ~7000 DOF */
   {
     uint32_t S, B, hf;
-    shape(7000, 1000, &S, &B, &hf);
+    shape_near(7000, 1000, &S, &B, &hf);
     result r;
     if (run_frame(S, B, hf, 500, &r) == 0) kernels(&r);
   }
