@@ -101,7 +101,7 @@ def timing(quick):
     print("| DOF | hinges | ours median us | OpenSees KRAlphaExplicit us (set-up s) | OpenSees best us (system) | ratio |")
     print("|---|---|---|---|---|---|")
     for target in targets:
-        S, B, H = frames.bench_shape(target, target // 7)
+        S, B, H = frames.bench_shape_near(target, target // 7)
         fe = frames.bench_frame(S, B, H)
         m = fm.FeModel(fe)
         info = m.prepare(kind="KR", dt=DT, rho=RHO, weighting="displacement")

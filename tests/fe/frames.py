@@ -248,6 +248,27 @@ def bench_frame(stories, bays, hinge_floors):
     return fe
 
 
+def bench_shape_near(target, min_hinges):
+    """(stories, bays, hinge_floors) of bench_fe.c's shape_near(): the smallest frame of at
+    least target DOF, stories round(0.65 bays) +- 1, the fewest hinge floors or one more."""
+    def ndof(s, b, hf):
+        return 3 * s * (b + 1) + 2 * b * min(hf, s)
+    best, bd = (1, 1, 1), None
+    for b in range(2, 200):
+        for ds in (-1, 0, 1):
+            s = int(np.floor(0.65 * b + 0.5)) + ds
+            if s < 1:
+                continue
+            h0 = -(-min_hinges // (2 * b))
+            for h in (h0, h0 + 1):
+                if h > s:
+                    continue
+                n = ndof(s, b, h)
+                if n >= target and (bd is None or n - target < bd):
+                    bd, best = n - target, (s, b, h)
+    return best
+
+
 def bench_shape(target, min_hinges):
     """(stories, bays, hinge_floors) of bench_fe.c's shape()."""
     def ndof(s, b, hf):
