@@ -316,12 +316,19 @@ int main(int argc, char **argv) {
     printf("full tick at %u DOF: median %.1f us, p99 %.1f us\n", n, med, p99);
     return rc ? 1 : 0;
   }
-  if (getenv("RTHS_FE_STEP_ONLY")) { /* one frame and its kernels (profiling, A/B runs) */
+  if (getenv("RTHS_FE_STEP_ONLY")) { /* one frame (<dof> or <stories,bays,hinge_floors>) and
+                                       its kernels (profiling, A/B runs) */
     const uint32_t target = (uint32_t)atoi(getenv("RTHS_FE_STEP_ONLY"));
     const char *ns = getenv("RTHS_FE_STEPS");
     const uint32_t steps = ns ? (uint32_t)atoi(ns) : 3000u;
     uint32_t S, B, hf;
     shape_near(target, 1000, &S, &B, &hf);
+    unsigned s3 = 0, b3 = 0, h3 = 0; /* or an explicit frame: stories,bays,hinge_floors */
+    if (sscanf(getenv("RTHS_FE_STEP_ONLY"), "%u,%u,%u", &s3, &b3, &h3) == 3) {
+      S = s3;
+      B = b3;
+      hf = h3;
+    }
     result r;
     if (run_frame(S, B, hf, steps > 20000 ? 20000 : steps, &r) != 0) return 1;
     print_row(&r);

@@ -4,11 +4,13 @@
  *
  * Block of supernode J (columns f..l-1, nc = l - f, nr rows below, nt = nc + nr):
  * column-major nt x nc, entry (i, j) at B[i + j nt]; rows 0..nc-1 are the diagonal block
- * (lower part used, its diagonal holds 1/L_jj), rows nc.. are the rows rows[] below.
- * A contiguous buffer t = [x_f .. x_{l-1}, x_rows...] makes every column operation one
- * contiguous axpy (forward) or dot product (backward), four columns per pass; the rows
- * below are padded to a multiple of RTHS_SP_PAD (dummy row n, zero values) and the
- * partial column group goes first, so every pass is whole SIMD vectors. */
+ * (lower part used, upper part zero), rows nc.. are the rows rows[] below.  The factor
+ * stores each block in partitioned-inverse form [L_JJ^-1; L_RJ L_JJ^-1]
+ * (sparse_factor.c), so that forward and backward are one matrix-vector product per block
+ * with independent outputs.  The block's unknowns are worked on in place in y; the rows
+ * below, padded to a multiple of RTHS_SP_PAD (dummy row n, zero values), go through a
+ * buffer or straight to y; the partial column group sits at columns 0..r-1, so every
+ * pass is whole SIMD vectors. */
 #include <string.h>
 
 #include "rths/sparse.h"
