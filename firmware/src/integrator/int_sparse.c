@@ -186,14 +186,28 @@ rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v
   return RTHS_OK;
 }
 
-typedef double v4d __attribute__((vector_size(32)));
+#if defined(__AVX__)
+#define VL 4u /* lanes of one vector */
+#else
+#define VL 2u
+#endif
+typedef double v4d __attribute__((vector_size(8 * VL)));
 static inline v4d ld4(const double *p) {
   v4d r;
   memcpy(&r, p, sizeof r);
   return r;
 }
 static inline void st4(double *p, v4d x) { memcpy(p, &x, sizeof x); }
-static inline int lanes_zero(v4d s) { return ((s[0] + s[1]) + (s[2] + s[3])) == 0.0; }
+static inline v4d vs(double x) {
+  v4d r;
+  for (uint32_t k = 0; k < VL; ++k) r[k] = x;
+  return r;
+}
+static inline int lanes_zero(v4d s) {
+  double t = 0.0;
+  for (uint32_t k = 0; k < VL; ++k) t += s[k];
+  return t == 0.0;
+}
 
 rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
   if (!it || !u_next) return RTHS_E_NULL;
@@ -219,10 +233,10 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
     const double c2 = dt * dt * it->c_u2, c1 = it->c1;
     if (it->weighting == RTHS_INT_SP_DISP) {
       /* one pass with the finiteness check of u1 (explicit vectors, see correct_disp_eval) */
-      const v4d vdt = {dt, dt, dt, dt}, vc2 = {c2, c2, c2, c2}, vc1 = {c1, c1, c1, c1};
-      v4d chk = {0.0, 0.0, 0.0, 0.0};
+      const v4d vdt = vs(dt), vc2 = vs(c2), vc1 = vs(c1);
+      v4d chk = vs(0.0);
       uint32_t i = 0;
-      for (; i + 4 <= n; i += 4) {
+      for (; i + VL <= n; i += VL) {
         const v4d vv = ld4(v + i), qq = ld4(q + i), uu = ld4(u + i);
         const v4d du = vdt * vv + vc2 * qq, dv = vdt * qq, x = uu + du;
         chk += x - x;
@@ -274,9 +288,9 @@ static rths_status correct_disp_eval(rths_int_sp *it, const double *restrict Q_e
   double *restrict b = it->b, *restrict y = it->y;
   const double *restrict p = it->p[c];
   double *restrict Ft = it->F[t], *restrict Qt = it->Q[t];
-  v4d chk = {0.0, 0.0, 0.0, 0.0};
+  v4d chk = vs(0.0);
   uint32_t i = 0;
-  for (; i + 4 <= n; i += 4) {
+  for (; i + VL <= n; i += VL) {
     const v4d f = ld4(F_next + i), q = ld4(Q_eval + i);
     chk += (f - f) + (q - q);
     st4(b + i, f - q - ld4(p + i));
@@ -295,9 +309,9 @@ static rths_status correct_disp_eval(rths_int_sp *it, const double *restrict Q_e
   const double c2 = it->c2, ic1 = 1.0 / it->c1;
   const double *restrict m = it->m, *restrict minv = it->minv, *restrict q = it->q[c];
   double *restrict p1 = it->p[t], *restrict q1 = it->q[t], *restrict a1 = it->a[t];
-  const v4d vc2 = {c2, c2, c2, c2}, vic1 = {ic1, ic1, ic1, ic1};
-  v4d chk2 = {0.0, 0.0, 0.0, 0.0};
-  for (i = 0; i + 4 <= n; i += 4) {
+  const v4d vc2 = vs(c2), vic1 = vs(ic1);
+  v4d chk2 = vs(0.0);
+  for (i = 0; i + VL <= n; i += VL) {
     const v4d yy = ld4(y + i);
     const v4d qn = ld4(q + i) + yy, pn = ld4(p + i) + (ld4(b + i) - vc2 * ld4(m + i) * yy) * vic1;
     chk2 += (qn - qn) + (pn - pn);

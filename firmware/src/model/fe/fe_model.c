@@ -786,7 +786,7 @@ rths_la_csr rths_fe_K_lin(const rths_fe_model *m, int rayleigh) {
  * rest was set equal in both banks at init and nothing else writes it).  Returns 0 when
  * a value is not finite: the caller then runs the general path, which reports it. */
 static int hinge_trial(rths_fe_model *m, uint32_t p, uint32_t c, uint32_t t,
-                       const double *restrict u, const double *restrict v, double *restrict Q) {
+                       const double *u, const double *v, double *Q) {
   const rths_fe_hinge *h = &m->hinge[p];
   const double *r = h->r;
   double ue[6], ve[6];
