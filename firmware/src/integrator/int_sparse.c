@@ -1,10 +1,11 @@
 /* int_sparse.c -- CR, KR-alpha, MKR-alpha and explicit Newmark with one sparse solve
  * per step (rths/int_sparse.h; derivation in docs/fe.md "Sparse path").
  *
- * Per step: two vector passes (predict), the caller's internal force, one forward and
- * one backward supernodal triangular solve (rths_la_sp_solve), three vector passes
- * (correct, commit).  No heap, no system call, no data-dependent branch beyond the
- * finiteness checks. */
+ * Per step: one vector pass (predict, with its finiteness check), the caller's internal
+ * force, one forward and one backward supernodal triangular solve (rths_la_sp_solve) and
+ * two vector passes around it (correct; the displacement-weighted form at the evaluation
+ * point fuses the checks and the bank copies into them, correct_disp_eval).  No heap, no
+ * system call, no data-dependent branch beyond the finiteness checks. */
 /* the per-step vector passes are element-wise (no reassociation, no contraction under
  * -std=c11): vectorizing them changes no bit, and -O2's very-cheap cost model would not */
 #if defined(__GNUC__) && !defined(__clang__)
