@@ -1,10 +1,11 @@
 /* int_sparse.c -- CR, KR-alpha, MKR-alpha and explicit Newmark with one sparse solve
  * per step (rths/int_sparse.h; derivation in docs/fe.md "Sparse path").
  *
- * Per step: two vector passes (predict), the caller's internal force, one forward and
- * one backward supernodal triangular solve (rths_la_sp_solve), three vector passes
- * (correct, commit).  No heap, no system call, no data-dependent branch beyond the
- * finiteness checks. */
+ * Per step: one vector pass (predict, with its finiteness check), the caller's internal
+ * force, one forward and one backward supernodal triangular solve (rths_la_sp_solve) and
+ * two vector passes around it (correct; the displacement-weighted form at the evaluation
+ * point fuses the checks and the bank copies into them, correct_disp_eval).  No heap, no
+ * system call, no data-dependent branch beyond the finiteness checks. */
 /* the per-step vector passes are element-wise (no reassociation, no contraction under
  * -std=c11): vectorizing them changes no bit, and -O2's very-cheap cost model would not */
 #if defined(__GNUC__) && !defined(__clang__)
@@ -186,6 +187,29 @@ rths_status rths_int_sp_start(rths_int_sp *it, const double *u0, const double *v
   return RTHS_OK;
 }
 
+#if defined(__AVX__)
+#define VL 4u /* lanes of one vector */
+#else
+#define VL 2u
+#endif
+typedef double v4d __attribute__((vector_size(8 * VL)));
+static inline v4d ld4(const double *p) {
+  v4d r;
+  memcpy(&r, p, sizeof r);
+  return r;
+}
+static inline void st4(double *p, v4d x) { memcpy(p, &x, sizeof x); }
+static inline v4d vs(double x) {
+  v4d r;
+  for (uint32_t k = 0; k < VL; ++k) r[k] = x;
+  return r;
+}
+static inline int lanes_zero(v4d s) {
+  double t = 0.0;
+  for (uint32_t k = 0; k < VL; ++k) t += s[k];
+  return t == 0.0;
+}
+
 rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
   if (!it || !u_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
@@ -209,14 +233,33 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
     const double *restrict q = it->q[c];
     const double c2 = dt * dt * it->c_u2, c1 = it->c1;
     if (it->weighting == RTHS_INT_SP_DISP) {
-      for (uint32_t i = 0; i < n; ++i) {
+      /* one pass with the finiteness check of u1 (explicit vectors, see correct_disp_eval) */
+      const v4d vdt = vs(dt), vc2 = vs(c2), vc1 = vs(c1);
+      v4d chk = vs(0.0);
+      uint32_t i = 0;
+      for (; i + VL <= n; i += VL) {
+        const v4d vv = ld4(v + i), qq = ld4(q + i), uu = ld4(u + i);
+        const v4d du = vdt * vv + vc2 * qq, dv = vdt * qq, x = uu + du;
+        chk += x - x;
+        st4(u1 + i, x);
+        st4(u_next + i, x);
+        st4(v1 + i, vv + dv);
+        st4(ue + i, uu + vc1 * du);
+        st4(ve + i, vv + vc1 * dv);
+      }
+      double chs = 0.0;
+      for (; i < n; ++i) {
         const double du = dt * v[i] + c2 * q[i], dv = dt * q[i];
         u1[i] = u[i] + du;
+        chs += u1[i] - u1[i];
         u_next[i] = u1[i];
         v1[i] = v[i] + dv;
         ue[i] = u[i] + c1 * du;
         ve[i] = v[i] + c1 * dv;
       }
+      if (!lanes_zero(chk) || !(chs == 0.0)) return RTHS_E_INT_DIVERGED;
+      it->phase = RTHS_INT_PH_PREDICTED;
+      return RTHS_OK;
     } else {
       for (uint32_t i = 0; i < n; ++i) {
         const double x = u[i] + dt * v[i] + c2 * q[i], w = v[i] + dt * q[i];
@@ -233,14 +276,73 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
   return RTHS_OK;
 }
 
+/* The displacement-weighted correct with the load at the evaluation point (OpenSees'
+ * KRAlphaExplicit form, the FE path's default), in two fused passes: b = F - Q - p with
+ * the finiteness of F and Q and their copies into the new bank; after the solve the
+ * update of q, p, a with the finiteness of q and p.  Explicit vectors keep both passes
+ * vectorized with the checks in them (x - x is 0 for finite x, NaN otherwise: a lane-wise
+ * sum is 0 exactly when all were finite, in any order).  The same values as the general
+ * code below, bit for bit, and the same codes (RTHS_E_NONFINITE before anything changes). */
+static rths_status correct_disp_eval(rths_int_sp *it, const double *restrict Q_eval,
+                                     const double *restrict F_next) {
+  const uint32_t n = it->n, c = it->cur, t = 1u - c;
+  double *restrict b = it->b, *restrict y = it->y;
+  const double *restrict p = it->p[c];
+  double *restrict Ft = it->F[t], *restrict Qt = it->Q[t];
+  v4d chk = vs(0.0);
+  uint32_t i = 0;
+  for (; i + VL <= n; i += VL) {
+    const v4d f = ld4(F_next + i), q = ld4(Q_eval + i);
+    chk += (f - f) + (q - q);
+    st4(b + i, f - q - ld4(p + i));
+    st4(Ft + i, f);
+    st4(Qt + i, q);
+  }
+  double chs = 0.0;
+  for (; i < n; ++i) {
+    chs += (F_next[i] - F_next[i]) + (Q_eval[i] - Q_eval[i]);
+    b[i] = F_next[i] - Q_eval[i] - p[i];
+    Ft[i] = F_next[i];
+    Qt[i] = Q_eval[i];
+  }
+  if (!lanes_zero(chk) || !(chs == 0.0)) return RTHS_E_NONFINITE; /* nothing used yet */
+  rths_la_sp_solve(&it->sym, it->P, b, y, it->work);
+  const double c2 = it->c2, ic1 = 1.0 / it->c1;
+  const double *restrict m = it->m, *restrict minv = it->minv, *restrict q = it->q[c];
+  double *restrict p1 = it->p[t], *restrict q1 = it->q[t], *restrict a1 = it->a[t];
+  const v4d vc2 = vs(c2), vic1 = vs(ic1);
+  v4d chk2 = vs(0.0);
+  for (i = 0; i + VL <= n; i += VL) {
+    const v4d yy = ld4(y + i);
+    const v4d qn = ld4(q + i) + yy, pn = ld4(p + i) + (ld4(b + i) - vc2 * ld4(m + i) * yy) * vic1;
+    chk2 += (qn - qn) + (pn - pn);
+    st4(q1 + i, qn);
+    st4(p1 + i, pn);
+    st4(a1 + i, pn * ld4(minv + i));
+  }
+  double chs2 = 0.0;
+  for (; i < n; ++i) {
+    const double qn = q[i] + y[i], pn = p[i] + (b[i] - c2 * m[i] * y[i]) * ic1;
+    chs2 += (qn - qn) + (pn - pn);
+    q1[i] = qn;
+    p1[i] = pn;
+    a1[i] = pn * minv[i];
+  }
+  if (!lanes_zero(chk2) || !(chs2 == 0.0)) return RTHS_E_INT_DIVERGED;
+  it->phase = RTHS_INT_PH_CORRECTED;
+  return RTHS_OK;
+}
+
 static rths_status correct(rths_int_sp *it, const double *restrict Q_eval,
                            const double *restrict F_next, int at_eval) {
   if (!it || !Q_eval || !F_next) return RTHS_E_NULL;
   if (!prepared(it)) return RTHS_E_INT_NOT_PREPARED;
   if (it->phase != RTHS_INT_PH_PREDICTED) return RTHS_E_INT_SEQUENCE;
   const uint32_t n = it->n, c = it->cur, t = 1u - c;
-  if (!all_finite(n, Q_eval) || !all_finite(n, F_next)) return RTHS_E_NONFINITE;
   double *restrict b = it->b, *restrict y = it->y;
+  if (it->cfg.kind != RTHS_INT_NEWMARK_EXPLICIT && it->weighting == RTHS_INT_SP_DISP && at_eval)
+    return correct_disp_eval(it, Q_eval, F_next);
+  if (!all_finite(n, Q_eval) || !all_finite(n, F_next)) return RTHS_E_NONFINITE;
   if (it->cfg.kind == RTHS_INT_NEWMARK_EXPLICIT) {
     for (uint32_t i = 0; i < n; ++i) b[i] = F_next[i] - Q_eval[i];
     rths_la_sp_solve(&it->sym, it->P, b, it->a[t], it->work);

@@ -4,11 +4,13 @@
  *
  * Block of supernode J (columns f..l-1, nc = l - f, nr rows below, nt = nc + nr):
  * column-major nt x nc, entry (i, j) at B[i + j nt]; rows 0..nc-1 are the diagonal block
- * (lower part used, its diagonal holds 1/L_jj), rows nc.. are the rows rows[] below.
- * A contiguous buffer t = [x_f .. x_{l-1}, x_rows...] makes every column operation one
- * contiguous axpy (forward) or dot product (backward), four columns per pass; the rows
- * below are padded to a multiple of RTHS_SP_PAD (dummy row n, zero values) and the
- * partial column group goes first, so every pass is whole SIMD vectors. */
+ * (lower part used, upper part zero), rows nc.. are the rows rows[] below.  The factor
+ * stores each block in partitioned-inverse form [L_JJ^-1; L_RJ L_JJ^-1]
+ * (sparse_factor.c), so that forward and backward are one matrix-vector product per block
+ * with independent outputs.  The block's unknowns are worked on in place in y; the rows
+ * below, padded to a multiple of RTHS_SP_PAD (dummy row n, zero values), go through a
+ * buffer or straight to y; the partial column group sits at columns 0..r-1, so every
+ * pass is whole SIMD vectors. */
 #include <string.h>
 
 #include "rths/sparse.h"
@@ -50,65 +52,152 @@ static inline double hsum(vd x) {
   return s;
 }
 
-/* Column groups of G (1..4) columns j .. j+G-1 of a block B (height nt) on the block
- * buffer t = [the block's unknowns; its rows below].  The partial group (nc mod 4
- * columns) comes first, so with the rows below padded to a multiple of 4 every segment
- * [j+G, nt) has a length that is a multiple of 4: whole vectors, no scalar tail. */
-static inline __attribute__((always_inline)) void fwd_group(double *restrict t,
+/* Column groups of G (1..4) columns j .. j+G-1 of a block B (column-major, height
+ * nt = nc + nr).  The blocks are in partitioned-inverse form (sparse_factor.c): [X; W]
+ * with X = L_JJ^-1, W = L_RJ X, so inside a block every output is an independent sum of
+ * products of the inputs (no triangular recurrence).  The block's own unknowns are
+ * worked on in place in y (d = y + f); the rows below go through a buffer tb (nr) or
+ * straight to y.  With the rows below padded to a multiple of 4 and the partial group
+ * (nc mod 4 columns) at columns 0..r-1, every segment [j+G, nc) and [nc, nt) is whole
+ * vectors, no scalar tail.
+ *
+ * Forward (groups right to left): a group reads its inputs s_k = d[j+k] (untouched so
+ * far: the groups to its right write rows >= their own first column only), sets its
+ * triangle rows d[j+k] = sum_{q<=k} X[j+k][j+q] s_q, adds its columns times s to the
+ * rows of d below its triangle, and to the rows below the block: MODE 0 stores them in
+ * tb (first group of several), 1 adds to tb, 2 subtracts tb + its part from y[rw]
+ * (last group of several), 3 subtracts its part from y[rw] (the only group). */
+static inline __attribute__((always_inline)) void fwd_group(double *restrict d,
+                                                            double *restrict tb,
+                                                            double *restrict y,
+                                                            const uint32_t *restrict rw,
                                                             const double *restrict B,
-                                                            uint32_t nt, uint32_t j,
-                                                            const int G) {
-  const double *c[4];
-  double sv[4];
-#pragma GCC unroll 4
-  for (int k = 0; k < G; ++k) c[k] = B + (size_t)(j + (uint32_t)k) * nt;
-#pragma GCC unroll 4
+                                                            uint32_t nc, uint32_t nt,
+                                                            uint32_t j, const int G,
+                                                            const int MODE) {
+  const double *c[8];
+  double sv[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) {
-    double r = t[j + (uint32_t)k];
-#pragma GCC unroll 4
-    for (int q = 0; q < k; ++q) r -= c[q][j + (uint32_t)k] * sv[q];
-    sv[k] = r * c[k][j + (uint32_t)k];
-    t[j + (uint32_t)k] = sv[k];
+    c[k] = B + (size_t)(j + (uint32_t)k) * nt;
+    sv[k] = d[j + (uint32_t)k];
   }
-  vd v[4];
-#pragma GCC unroll 4
+#pragma GCC unroll 8
+  for (int k = 0; k < G; ++k) {
+    double r = c[0][j + (uint32_t)k] * sv[0];
+#pragma GCC unroll 8
+    for (int q = 1; q <= k; ++q) r += c[q][j + (uint32_t)k] * sv[q];
+    d[j + (uint32_t)k] = r;
+  }
+  vd v[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) v[k] = vset(sv[k]);
-  for (uint32_t i = j + (uint32_t)G; i < nt; i += VW) {
-    vd x = vld(t + i);
-#pragma GCC unroll 4
-    for (int k = 0; k < G; ++k) x = vfnma(vld(c[k] + i), v[k], x);
-    vst(t + i, x);
+  for (uint32_t i = j + (uint32_t)G; i < nc; i += VW) {
+    vd x = vld(d + i);
+#pragma GCC unroll 8
+    for (int k = 0; k < G; ++k) x = vfma(vld(c[k] + i), v[k], x);
+    vst(d + i, x);
+  }
+  for (uint32_t i = nc; i < nt; i += VW) {
+    const uint32_t b = i - nc;
+    vd x = (MODE == 0 || MODE == 3) ? vset(0.0) : vld(tb + b);
+#pragma GCC unroll 8
+    for (int k = 0; k < G; ++k) x = vfma(vld(c[k] + i), v[k], x);
+    if (MODE <= 1) {
+      vst(tb + b, x);
+    } else {
+#pragma GCC unroll 8
+      for (int q = 0; q < VW; ++q) y[rw[b + (uint32_t)q]] -= x[q];
+    }
   }
 }
 
-static inline __attribute__((always_inline)) void bwd_group(double *restrict t,
+/* Backward (groups left to right): on entry d = y_J, tb = -x_R.  Column j's output is
+ * the dot product of column j (rows >= j) with [d; tb], so a group reads rows >= j only
+ * and writes its own rows after its dot products. */
+static inline __attribute__((always_inline)) void bwd_group(double *restrict d,
+                                                            const double *restrict tb,
+                                                            const double *restrict y,
+                                                            const uint32_t *restrict rw,
                                                             const double *restrict B,
-                                                            uint32_t nt, uint32_t j,
-                                                            const int G) {
-  const double *c[4];
-#pragma GCC unroll 4
+                                                            uint32_t nc, uint32_t nt,
+                                                            uint32_t j, const int G,
+                                                            const int GATHER) {
+  const double *c[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) c[k] = B + (size_t)(j + (uint32_t)k) * nt;
-  vd a[4];
-#pragma GCC unroll 4
+  vd a[8];
+#pragma GCC unroll 8
   for (int k = 0; k < G; ++k) a[k] = vset(0.0);
-  for (uint32_t i = j + (uint32_t)G; i < nt; i += VW) {
-    const vd x = vld(t + i);
-#pragma GCC unroll 4
+  for (uint32_t i = j + (uint32_t)G; i < nc; i += VW) {
+    const vd x = vld(d + i);
+#pragma GCC unroll 8
     for (int k = 0; k < G; ++k) a[k] = vfma(vld(c[k] + i), x, a[k]);
   }
-#pragma GCC unroll 4
-  for (int k = G - 1; k >= 0; --k) {
-    double r = t[j + (uint32_t)k] - hsum(a[k]);
-#pragma GCC unroll 4
-    for (int q = k + 1; q < G; ++q) r -= c[k][j + (uint32_t)q] * t[j + (uint32_t)q];
-    t[j + (uint32_t)k] = r * c[k][j + (uint32_t)k];
+  for (uint32_t i = nc; i < nt; i += VW) {
+    vd x;
+    if (GATHER) { /* the only group: -x_R straight from y */
+#pragma GCC unroll 8
+      for (int q = 0; q < VW; ++q) x[q] = -y[rw[i - nc + (uint32_t)q]];
+    } else {
+      x = vld(tb + (i - nc));
+    }
+#pragma GCC unroll 8
+    for (int k = 0; k < G; ++k) a[k] = vfma(vld(c[k] + i), x, a[k]);
+  }
+  double r[8];
+#pragma GCC unroll 8
+  for (int k = 0; k < G; ++k) {
+    double s = hsum(a[k]);
+#pragma GCC unroll 8
+    for (int q = G - 1; q >= k; --q) s += c[k][j + (uint32_t)q] * d[j + (uint32_t)q];
+    r[k] = s;
+  }
+#pragma GCC unroll 8
+  for (int k = 0; k < G; ++k) d[j + (uint32_t)k] = r[k];
+}
+
+/* one group of width w (1..8): forward in the given mode, backward */
+#define FWD_CASE(W) \
+  case W: fwd_group(d, tb, y, rw, B, nc, nt, j, W, MODE); break;
+static inline __attribute__((always_inline)) void fwd_w(double *restrict d, double *restrict tb,
+                                                        double *restrict y,
+                                                        const uint32_t *restrict rw,
+                                                        const double *restrict B, uint32_t nc,
+                                                        uint32_t nt, uint32_t j, uint32_t w,
+                                                        const int MODE) {
+  switch (w) {
+    FWD_CASE(8) FWD_CASE(7) FWD_CASE(6) FWD_CASE(5) FWD_CASE(4) FWD_CASE(3) FWD_CASE(2)
+    default: fwd_group(d, tb, y, rw, B, nc, nt, j, 1, MODE); break;
   }
 }
+#define BWD_CASE(W) \
+  case W: bwd_group(d, tb, y, rw, B, nc, nt, j, W, GATHER); break;
+static inline __attribute__((always_inline)) void bwd_w(double *restrict d,
+                                                        const double *restrict tb,
+                                                        const double *restrict y,
+                                                        const uint32_t *restrict rw,
+                                                        const double *restrict B, uint32_t nc,
+                                                        uint32_t nt, uint32_t j, uint32_t w,
+                                                        const int GATHER) {
+  switch (w) {
+    BWD_CASE(8) BWD_CASE(7) BWD_CASE(6) BWD_CASE(5) BWD_CASE(4) BWD_CASE(3) BWD_CASE(2)
+    default: bwd_group(d, tb, y, rw, B, nc, nt, j, 1, GATHER); break;
+  }
+}
+
+/* column-group widths of the forward and backward passes (4 or 8) */
+#ifndef FW
+#define FW 4u
+#endif
+#ifndef BW
+#define BW 4u
+#endif
 
 void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double *b,
                       double *x, double *work) {
   const uint32_t n = sym->n, ns = sym->ns;
-  /* y[0..n) the solution being built, y[n] the dummy row (stays 0), t the block buffer */
+  /* y[0..n) the solution being built, y[n] the dummy row (stays 0), t the rows below */
   double *restrict y = work, *restrict t = work + n + 1;
   if (sym->identity)
     memcpy(y, b, sizeof(double) * n);
@@ -120,26 +209,25 @@ void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double
   /* forward: L y = b */
   for (uint32_t J = 0; J < ns; ++J) {
     const uint32_t f = first[J], nc = first[J + 1] - f;
-    const uint32_t r0 = srow[J], nr = srow[J + 1] - r0, nt = nc + nr;
+    const uint32_t r0 = srow[J], nt = nc + (srow[J + 1] - r0);
     const double *restrict B = val + sval[J];
     const uint32_t *restrict rw = rows + r0;
-    for (uint32_t k = 0; k < nc; ++k) t[k] = y[f + k];
-    for (uint32_t k = nc; k < nt; ++k) t[k] = 0.0;
-    const uint32_t r = nc & 3u;
-    switch (r) {
-      case 3: fwd_group(t, B, nt, 0, 3); break;
-      case 2: fwd_group(t, B, nt, 0, 2); break;
-      case 1: fwd_group(t, B, nt, 0, 1); break;
-      default: break;
-    }
-    for (uint32_t j = r; j < nc; j += 4) fwd_group(t, B, nt, j, 4);
-    for (uint32_t k = 0; k < nc; ++k) y[f + k] = t[k];
-    const double *restrict tb = t + nc;
-    for (uint32_t k = 0; k < nr; k += 4) {
-      y[rw[k]] += tb[k];
-      y[rw[k + 1]] += tb[k + 1];
-      y[rw[k + 2]] += tb[k + 2];
-      y[rw[k + 3]] += tb[k + 3];
+    double *restrict d = y + f;
+    const uint32_t r = nc & (FW - 1u);
+    /* groups right to left: [nc-FW, nc), ..., [r, r+FW), then [0, r) */
+    if (nc <= FW) {
+      fwd_w(d, t, y, rw, B, nc, nt, 0, nc, 3);
+    } else {
+      uint32_t j = nc - FW;
+      fwd_group(d, t, y, rw, B, nc, nt, j, FW, 0);
+      while (j >= r + FW) {
+        j -= FW;
+        if (j == 0)
+          fwd_group(d, t, y, rw, B, nc, nt, 0, FW, 2);
+        else
+          fwd_group(d, t, y, rw, B, nc, nt, j, FW, 1);
+      }
+      if (r) fwd_w(d, t, y, rw, B, nc, nt, 0, r, 2);
     }
     y[n] = 0.0;
   }
@@ -149,23 +237,20 @@ void rths_la_sp_solve(const rths_la_sp_sym *sym, const double *val, const double
     const uint32_t r0 = srow[J], nr = srow[J + 1] - r0, nt = nc + nr;
     const double *restrict B = val + sval[J];
     const uint32_t *restrict rw = rows + r0;
-    for (uint32_t k = 0; k < nc; ++k) t[k] = y[f + k];
-    double *restrict tb = t + nc;
+    double *restrict d = y + f;
+    if (nc <= BW) {
+      bwd_w(d, t, y, rw, B, nc, nt, 0, nc, 1);
+      continue;
+    }
     for (uint32_t k = 0; k < nr; k += 4) {
-      tb[k] = y[rw[k]];
-      tb[k + 1] = y[rw[k + 1]];
-      tb[k + 2] = y[rw[k + 2]];
-      tb[k + 3] = y[rw[k + 3]];
+      t[k] = -y[rw[k]];
+      t[k + 1] = -y[rw[k + 1]];
+      t[k + 2] = -y[rw[k + 2]];
+      t[k + 3] = -y[rw[k + 3]];
     }
-    const uint32_t r = nc & 3u;
-    for (uint32_t j = nc; j >= r + 4; j -= 4) bwd_group(t, B, nt, j - 4, 4);
-    switch (r) {
-      case 3: bwd_group(t, B, nt, 0, 3); break;
-      case 2: bwd_group(t, B, nt, 0, 2); break;
-      case 1: bwd_group(t, B, nt, 0, 1); break;
-      default: break;
-    }
-    for (uint32_t k = 0; k < nc; ++k) y[f + k] = t[k];
+    const uint32_t r = nc & (BW - 1u);
+    if (r) bwd_w(d, t, y, rw, B, nc, nt, 0, r, 0);
+    for (uint32_t j = r; j < nc; j += BW) bwd_group(d, t, y, rw, B, nc, nt, j, BW, 0);
   }
   if (sym->identity)
     memcpy(x, y, sizeof(double) * n);
