@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT / "host"))
 
 N_BARE = 15
 REPEAT = 4            # sweeps per worker count, alternating: the best wall counts
-REPEAT_BARE = 15      # bare runs just before each 1-worker sweep (their median)
+REPEAT_BARE = 15      # bare runs just before each 1-worker sweep (their median, in a fresh process)
 
 SWEEP = """
 [sweep]
@@ -90,14 +90,28 @@ def main():
     n = len(sw.cases)
     assert not sw.plan.full, sw.plan.reason
 
-    # bare SIL run: a compiled blob, run in this process (no parse, no figures, no Dask)
+    # bare SIL run: a compiled blob, each time in a fresh process (no parse, no figures, no
+    # Dask): with the workers' allocator setting (rths.sweep.execute._tune_malloc: the SIL
+    # context by mmap) made before its first run, as in a worker, and in a plain process
+    # (glibc's default: the context from the heap after the first run, cleared by calloc)
+    from rths.sweep import execute as E
     desc, blob = S.case_blob(sw.base_data, sw.base_path, sw.cases[n // 2].ops)
-    bare = []
-    for _ in range(N_BARE):
-        t = time.perf_counter()
-        sil.run_blob(blob, duration_hint=desc.duration + 60.0)
-        bare.append(time.perf_counter() - t)
-    t_bare = statistics.median(bare)
+    (tmp / "blob.bin").write_bytes(blob)
+
+    def bare_run(tuned: bool, runs: int = N_BARE) -> float:
+        code = ("import sys, time, statistics; sys.path.insert(0, sys.argv[3]); from rths import sil\n"
+                "if sys.argv[4] == '1':\n from rths.sweep import execute; execute._tune_malloc()\n"
+                "b = open(sys.argv[1], 'rb').read(); d = float(sys.argv[2]); ts = []\n"
+                "for _ in range(%d):\n t = time.perf_counter(); sil.run_blob(b, duration_hint=d); "
+                "ts.append(time.perf_counter() - t)\nprint(statistics.median(ts))" % runs)
+        import subprocess
+        return float(subprocess.run([sys.executable, "-c", code, str(tmp / "blob.bin"), str(desc.duration + 60.0),
+                                     str(ROOT / "host"), "1" if tuned else "0"],
+                                    capture_output=True, text=True, check=True).stdout)
+
+    t_bare_plain = bare_run(False)
+    t_bare = bare_run(True)
+    E._tune_malloc()          # this process too, from here on (the in-process cases below)
     # ... of which the creation of the SIL context (rths_sil_create: allocate and configure
     # the firmware + emulator state), in this process
     import ctypes as C
@@ -138,14 +152,7 @@ def main():
                 pids = list(client.run(os.getpid).values()) + [os.getpid()]
                 env = client.run(lambda: (os.environ.get("OPENBLAS_NUM_THREADS"), os.environ.get("OMP_NUM_THREADS")))
                 info[nw] = (set(env.values()), {w["nthreads"] for w in client.scheduler_info()["workers"].values()})
-                bare_now = None
-                if nw == 1:
-                    bb = []
-                    for _ in range(REPEAT_BARE):
-                        t = time.perf_counter()
-                        sil.run_blob(blob, duration_hint=desc.duration + 60.0)
-                        bb.append(time.perf_counter() - t)
-                    bare_now = statistics.median(bb)
+                bare_now = bare_run(True, REPEAT_BARE) if nw == 1 else None
                 la, b0, c0 = os.getloadavg()[0], _busy_s(), _cpu_s(pids)
                 r = S.run_sweep(sw, client=client, progress=False, restart=True, plots=False)
                 b1, c1 = _busy_s(), _cpu_s(pids)
@@ -170,7 +177,10 @@ def main():
     print("|---|---|")
     print(f"| loading the sweep file: parse, whole compile of every case (validation), the plan | "
           f"{t_load:.2f} s |")
-    print(f"| bare SIL run (compiled blob, `sil.run_blob`, median of {N_BARE}) | {1000 * t_bare:.2f} ms "
+    print(f"| bare SIL run (compiled blob, `sil.run_blob`, median of {N_BARE}), in a plain process | "
+          f"{1000 * t_bare_plain:.2f} ms |")
+    print(f"| bare SIL run with the workers' allocator setting (mmap threshold {E.MMAP_THRESHOLD >> 20} MiB: "
+          f"the SIL context by mmap; median of {N_BARE}) | {1000 * t_bare:.2f} ms "
           f"(of which {1000 * t_create:.2f} ms creating the SIL context, `rths_sil_create`) |")
     print(f"| case preparation, whole compile (overrides, parse, compile, firmware check; median) | "
           f"{1000 * t_whole:.2f} ms |")
@@ -188,7 +198,7 @@ def main():
               f"results table) | {b['wall']:.3f} s = **{n / b['wall']:.1f} cases/s** (median SIL run in the worker "
               f"{1000 * b['sil']:.2f} ms; the rest of the machine used {100 * b['others']:.0f} % of the cores meanwhile) |")
     print(f"| **per-case overhead over a bare SIL run** (best 1-worker sweep: wall / cases - the median of "
-          f"{REPEAT_BARE} bare runs just before it) | **{1000 * (w1 - best[1]['bare']):.2f} ms** (goal <= 2 ms; "
+          f"{REPEAT_BARE} bare runs just before it, in a fresh process with the workers' allocator setting) | **{1000 * (w1 - best[1]['bare']):.2f} ms** (goal <= 2 ms; "
           f"bare run then {1000 * best[1]['bare']:.2f} ms) |")
     print(f"| per-case overhead over the same sweep's SIL runs (best 1-worker sweep: wall / cases - "
           f"its median SIL run in the worker; no bare run measured at another moment) | "

@@ -168,20 +168,26 @@ def _worker_name() -> str:
     return _WORKER
 
 
+MMAP_THRESHOLD = 4 << 20   # bytes: glibc serves blocks from this size up by mmap
+
+
 def _tune_malloc():
-    """Dask nannies start workers with MALLOC_TRIM_THRESHOLD_=65536, which fixes glibc's
-    thresholds: every SIL run then maps, faults in and unmaps its ~40 MB of channel buffers
-    (measured: the run ~1.4-1.8x slower than in a plain process).  Raise the trim and mmap
-    thresholds once per such process so the buffers are reused (glibc only; no-op elsewhere)."""
+    """Pin glibc's mmap threshold at MMAP_THRESHOLD, once per process that runs cases.
+    Each SIL run callocs its ~24 MiB context (rths_sil_create): from the heap (glibc's
+    dynamic threshold rises to that size after the first free; or a raised threshold)
+    calloc must clear all of it, 2.3-2.8 ms of a 4.3-4.7 ms run and memory traffic that two
+    workers contend for; by mmap it gets zero pages and only the pages the run touches are
+    faulted in: the run 2.6-2.8 ms (measured, SDOF 3 s).  The sample buffers of
+    rths.sil.run_blob are kept per thread, so nothing big is mapped and unmapped per run
+    but the context.  (Dask nannies set MALLOC_TRIM_THRESHOLD_, which also fixes the
+    threshold, at 128 KiB; glibc only, no-op elsewhere.)"""
     global _MALLOC_TUNED
-    if _MALLOC_TUNED or "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+    if _MALLOC_TUNED:
         return
     _MALLOC_TUNED = True
     try:
         import ctypes
-        libc = ctypes.CDLL("libc.so.6")
-        libc.mallopt(-1, 256 << 20)   # M_TRIM_THRESHOLD: keep up to 256 MiB of freed heap
-        libc.mallopt(-3, 64 << 20)    # M_MMAP_THRESHOLD: buffers below 64 MiB from the heap
+        ctypes.CDLL("libc.so.6").mallopt(-3, MMAP_THRESHOLD)   # M_MMAP_THRESHOLD
     except (OSError, AttributeError):
         pass
 
