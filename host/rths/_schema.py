@@ -2149,8 +2149,8 @@ def validate(c, scopes=('firmware', 'emulator')):
                 raise Err('RTHS_E_MODEL_EXP_DOF', 'setup_act', "SETUP_ACT: actuator index outside the RUN record's actuators", k)
             _v_setup_act(c, d[k], k)
     if 'firmware' in scopes:
-        if c.get('safe_ind') and c.get('model') is None:
-            raise Err('RTHS_E_EXEC_CONFIG', 'safe_ind', 'SAFE_IND record without a MODEL record')
+        if c.get('safe_ind') and c.get('model') is None and c.get('fe_model') is None:
+            raise Err('RTHS_E_EXEC_CONFIG', 'safe_ind', 'SAFE_IND record without a MODEL or FE_MODEL record')
         if c.get('safe_ind') is not None:
             _v_safe_ind(c, c['safe_ind'], -1)
     if 'emulator' in scopes:

@@ -519,9 +519,6 @@ def parse(data: dict, source: Path | None = None) -> TestDesc:
     hold_v = sf.q("hold_velocity", "m/s", None)
     ind = sf.sub("indicator", None)
     ind_rec = None
-    if ind is not None and fe:
-        raise TestFileError("safety.indicator: not available with an [fe] frame yet (the indicator "
-                            "balances against the dense model's damping; docs/control.md 13)")
     if ind is not None:
         ind_rec = ind.fields("safe_ind", skip=("e_min",))
         em = ind.raw_value("energy_min", "auto")

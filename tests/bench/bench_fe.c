@@ -135,7 +135,8 @@ static void kernels(const result *rr) {
     u[i] = 1e-3 * sin(0.01 * i);
     v[i] = 1e-2 * cos(0.02 * i);
   }
-  static double ts[3][1000];
+  static double ts[4][1000];
+  volatile double sink = 0.0;
   for (int k = 0; k < 1000; ++k) {
     double a = now();
     rths_la_sp_solve(rths_int_sp_symbolic(&SP), SP.P, u, Q, w);
@@ -147,12 +148,16 @@ static void kernels(const result *rr) {
     a = now();
     if (rths_fe_internal_force(&M, u, v, 1.0 / 1024, 1, Q) != RTHS_OK) break;
     ts[2][k] = (now() - a) * 1e6;
+    a = now();
+    sink += rths_fe_damping_power(&M, v); /* the stability indicator's v^T C v */
+    ts[3][k] = (now() - a) * 1e6;
   }
-  for (int q = 0; q < 3; ++q) qsort(ts[q], 1000, sizeof(double), cmp_d);
+  (void)sink;
+  for (int q = 0; q < 4; ++q) qsort(ts[q], 1000, sizeof(double), cmp_d);
   printf("\nKernels at %u DOF (%u hinges), median of 1000: forward + backward solve %.1f us; "
          "K_lin product %.1f us (%u entries); internal force (products + %u looped elements) %.1f us; "
-         "whole step %.1f us\n", r.n, r.hinges, ts[0][500], ts[1][500], M.K_lin_r.nnz, M.n_nl,
-         ts[2][500], r.med_us);
+         "whole step %.1f us; with [safety.indicator] + v^T C v %.1f us\n", r.n, r.hinges, ts[0][500],
+         ts[1][500], M.K_lin_r.nnz, M.n_nl, ts[2][500], r.med_us, ts[3][500]);
 }
 
 /* frame shape for a target DOF count: stories = 0.65 bays (the 40 x 60 frame of

@@ -9,6 +9,8 @@
  *  - linear elements assembled into K_lin give the trajectory of the element loop;
  *  - the compact zeroLength/Steel01 hinge path gives bit for bit the general element
  *    path's trajectory, recorders and committed states, through yielding;
+ *  - the Rayleigh damping's power v^T C v (the stability indicator's E_diss) from the
+ *    per-step parts equals the quadratic form of the assembled C;
  *  - 0 heap calls per step.  (OpenSees comparisons: tests/fe/test_fe_opensees.py.) */
 #include <stdlib.h>
 #include <string.h>
@@ -439,6 +441,47 @@ static void test_chains_and_merging(void **st) {
 
 /* ---- no heap in the step ------------------------------------------------------------------ */
 
+/* ---- v^T C v from the per-step parts = the assembled Rayleigh C ------------------------ */
+
+static double csr_quad_ref(const rths_la_csr *A, const double *v) {
+  double p = 0.0;
+  for (uint32_t i = 0; i < A->n; ++i)
+    for (uint32_t q = A->ptr[i]; q < A->ptr[i + 1]; ++q) p += v[i] * A->val[q] * v[A->ind[q]];
+  return p;
+}
+
+static void test_damping_power(void **st) {
+  (void)st;
+  static double v[RTHS_SP_MAX_N];
+  const double coef[][2] = {{0.2, 2e-3}, {0.0, 2e-3}, {0.35, 0.0}, {0.0, 0.0}};
+  for (size_t c = 0; c < sizeof coef / sizeof coef[0]; ++c) {
+    rths_fe_error err;
+    frame(&D, 4, 3, 1, 0, 0); /* elastic beams (K_lin_r) and Steel01 hinges */
+    D.alpha_m = coef[c][0];
+    D.beta_k_init = coef[c][1];
+    for (uint32_t e = 0; e < D.n_elems; ++e) /* half the hinges -doRayleigh 1: K_nl_r too */
+      if (D.elems[e].d.type == RTHS_FE_ZERO_LENGTH && (e & 1u)) D.elems[e].d.flags |= RTHS_FE_DO_RAYLEIGH;
+    assert_ok(rths_fe_prepare(&M, &D, &err));
+    assert_true(M.n_rayleigh_nl > 0);
+    const rths_la_csr C = rths_fe_C(&M); /* built at prepare: alphaM M + betaK K0 */
+    uint32_t r = 12345u;
+    for (uint32_t i = 0; i < M.n_eq; ++i) {
+      r = r * 1103515245u + 12345u;
+      v[i] = ((double)(r >> 8) / 16777216.0 - 0.5) * 0.4; /* m/s */
+    }
+    const double want = csr_quad_ref(&C, v), got = rths_fe_damping_power(&M, v);
+    print_message("alphaM %.2f betaK %.0e: v^T C v %.6e W, from the parts %.6e W\n", coef[c][0],
+                  coef[c][1], want, got);
+    if (coef[c][0] == 0.0 && coef[c][1] == 0.0) {
+      assert_true(got == 0.0);
+      continue;
+    }
+    assert_true(want > 0.0); /* C is positive semi-definite, v random */
+    assert_true(fabs(got - want) <= TOL_SAME * want);
+  }
+  assert_true(rths_fe_damping_power(NULL, v) == 0.0);
+}
+
 static void test_step_no_heap(void **st) {
   (void)st;
   frame(&D, 3, 2, 1, 0, 0);
@@ -540,6 +583,7 @@ int main(void) {
       cmocka_unit_test(test_actuator_equals_model_spring),
       cmocka_unit_test(test_chains_and_merging),
       cmocka_unit_test(test_fast_hinges_bit_identical),
+      cmocka_unit_test(test_damping_power),
       cmocka_unit_test(test_step_no_heap),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -21,10 +21,8 @@ TOL_ENERGY = 1e-9      # relative: the telemetered injected energy vs the logged
 # unstable by design (docs/scenarios.md): not "stable scenarios"
 UNSTABLE = {"benchmark_mff.toml": "MFF diverges at 69 Hz (velocity HOLD at 6.1 s)",
             "seed002_free_vibration.toml": "5 ms delay > the critical 3.18 ms: the vibration grows"}
-# the indicator balances against the dense model's damping: refused with an [fe] frame
-FE_FRAMES = {"fe_frame_damper.toml"}
 STABLE = sorted(p.name for p in SCEN.glob("*.toml")
-                if not p.name.startswith("sweep_") and p.name not in set(UNSTABLE) | FE_FRAMES)
+                if not p.name.startswith("sweep_") and p.name not in set(UNSTABLE))
 
 
 def _raw(name, indicator=True):
@@ -137,8 +135,24 @@ def test_auto_noise_floor_is_the_sensor_noise():
         testdesc.parse(raw, p)
 
 
-def test_refused_with_an_fe_frame_naming_the_key():
-    from rths.schema import TestFileError
+def test_fe_frame_dissipation_is_its_rayleigh_damping():
+    """With an [fe] frame the indicator's E_diss is the frame's Rayleigh damping, v^T C v
+    with C = alphaM M + betaK K0 at the committed state (rths_fe_damping_power; the C test
+    test_fe_model.c checks it against the assembled C to 1e-13).  The damped frame
+    dissipates energy in every full window once it moves; the same frame without Rayleigh
+    damping dissipates none (E_diss is exactly 0: the damper specimen's own damping is not
+    declared in specimen_damping), and the indicator still never trips on either."""
     raw, p = _raw("fe_frame_damper.toml")
-    with pytest.raises(TestFileError, match=r"safety\.indicator: not available with an \[fe\] frame"):
-        testdesc.parse(raw, p)
+    d, out, run = _run(raw, p)
+    W = int(round(d.cfg["safe_ind"]["window"] * d.rate_hz))
+    e_diss = out["ind.e_diss"][run]
+    assert out["final_state"] == "DONE" and out["fault"][-1] == 0
+    moving = np.arange(len(e_diss)) > W + int(3.0 * d.rate_hz)   # full windows after 3 s
+    assert np.all(e_diss[moving] > 0.0)
+    raw, p = _raw("fe_frame_damper.toml")
+    raw["fe"]["damping"] = {"alpha_m": 0.0, "beta_k_init": 0.0}
+    _, und, urun = _run(raw, p)
+    assert und["final_state"] == "DONE" and und["fault"][-1] == 0
+    assert np.all(und["ind.e_diss"][urun] == 0.0)
+    print(f"FE frame: E_diss over the window up to {np.max(e_diss):.4g} J with Rayleigh damping, "
+          f"{np.max(und['ind.e_diss'][urun]):.3g} J without")

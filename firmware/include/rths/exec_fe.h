@@ -112,6 +112,9 @@ const double *rths_exec_fe_a(const rths_exec_fe *x);
 double rths_exec_fe_time(const rths_exec_fe *x);
 uint64_t rths_exec_fe_step(const rths_exec_fe *x);
 void rths_exec_fe_record(const rths_exec_fe *x, double *out);
+/* v^T C v (W) at the committed velocity: the Rayleigh damping's dissipated power
+ * (rths_fe_damping_power), for the stability indicator; 0 before prepare. */
+double rths_exec_fe_damping_power(const rths_exec_fe *x);
 
 #ifdef __cplusplus
 }

@@ -313,6 +313,13 @@ RTHS_MUST_CHECK rths_status rths_fe_internal_force(rths_fe_model *m, const doubl
                                                   const double *v, double dt, int rayleigh,
                                                   double *Q);
 
+/* v^T C v (W) with the Rayleigh C = alphaM M + betaK K0 of the Rayleigh elements (the
+ * matrix rths_fe_C builds, here from the per-step parts): the power the model's viscous
+ * damping dissipates at velocity v (m/s, n_eq entries).  One read of the per-step
+ * Rayleigh stiffness parts, nothing written; element dashpots are not counted (the
+ * stability indicator's E_diss, conservative).  0 for NULL or an unprepared model. */
+double rths_fe_damping_power(const rths_fe_model *m, const double *v);
+
 /* Accept the last internal_force: committed = trial (bank swap, O(1)). */
 void rths_fe_commit(rths_fe_model *m);
 

@@ -181,7 +181,7 @@ static const rths_cfg_errdef E_SETUP_ACT_NEEDS = {RTHS_E_EXEC_CONFIG, "setup_act
 static const rths_cfg_errdef E_SAFE_IND_SHORT = {RTHS_E_LINK_DECODE, "safe_ind", "SAFE_IND record shorter than its layout"};
 static const rths_cfg_errdef E_SAFE_IND_LONG = {RTHS_E_LINK_DECODE, "safe_ind", "SAFE_IND record longer than its layout"};
 static const rths_cfg_errdef E_SAFE_IND_DUP = {RTHS_E_LINK_DECODE, "safe_ind", "SAFE_IND: two records"};
-static const rths_cfg_errdef E_SAFE_IND_NEEDS = {RTHS_E_EXEC_CONFIG, "safe_ind", "SAFE_IND record without a MODEL record"};
+static const rths_cfg_errdef E_SAFE_IND_NEEDS = {RTHS_E_EXEC_CONFIG, "safe_ind", "SAFE_IND record without a MODEL or FE_MODEL record"};
 static const rths_cfg_errdef E_EMU_GLOBAL_SHORT = {RTHS_E_LINK_DECODE, "emu_global", "EMU_GLOBAL record shorter than its layout"};
 static const rths_cfg_errdef E_EMU_GLOBAL_LONG = {RTHS_E_LINK_DECODE, "emu_global", "EMU_GLOBAL record longer than its layout"};
 static const rths_cfg_errdef E_EMU_GLOBAL_DUP = {RTHS_E_LINK_DECODE, "emu_global", "EMU_GLOBAL: two records"};
@@ -5274,7 +5274,7 @@ rths_status rths_cfg_decode(rths_cfg *c, const uint8_t *blob, uint32_t len, uint
     }
   }
   if (scopes & RTHS_CFG_FIRMWARE) {
-    if ((c->ix_safe_ind.p) && !(c->have_model)) return fail(err, &E_SAFE_IND_NEEDS, -1);
+    if ((c->ix_safe_ind.p) && !(c->have_model || c->have_fe_model)) return fail(err, &E_SAFE_IND_NEEDS, -1);
     if (c->ix_safe_ind.p) {
       st = dec_safe_ind(c, err, c->ix_safe_ind.p, c->ix_safe_ind.plen, &c->safe_ind, -1);
       if (st != RTHS_OK) return st;

@@ -232,6 +232,10 @@ uint64_t rths_exec_fe_step(const rths_exec_fe *x) {
   if (!x || !x->fe) return 0;
   return use_dense(x) ? rths_int_step(x->dn) : rths_int_sp_step(x->sp);
 }
+double rths_exec_fe_damping_power(const rths_exec_fe *x) {
+  if (!x || !x->fe) return 0.0;
+  return rths_fe_damping_power(x->fe, rths_exec_fe_v(x));
+}
 void rths_exec_fe_record(const rths_exec_fe *x, double *out) {
   if (!x || !x->fe || !out) return;
   rths_fe_record(x->fe, rths_exec_fe_u(x), rths_exec_fe_v(x), rths_exec_fe_a(x), out);

@@ -326,6 +326,8 @@ rths_status rths_exec_fe_tick_step(rths_exec *x, rths_exec_slot *s, const rths_h
   } else {
     st = rths_exec_fe_correct(&s->fe_step, f);
     if (st != RTHS_OK) return st;
+    /* the stability indicator's E_diss: v^T C v at the committed state, as the dense path */
+    if (s->has_ind) s->p_diss = rths_exec_fe_damping_power(&s->fe_step);
   }
   st = rths_exec_fe_predict(&s->fe_step, d);
   if (st != RTHS_OK) return st;

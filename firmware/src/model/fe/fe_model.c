@@ -887,6 +887,50 @@ rths_status rths_fe_internal_force(rths_fe_model *m, const double *u, const doub
   return RTHS_OK; /* (finiteness of Q: checked by the integrator's correct) */
 }
 
+/* x^T A x for a full (both triangles stored) CSR matrix: four independent sums per row
+ * (as rths_la_csr_gemv), nothing written */
+static double csr_quad(const rths_la_csr *A, const double *restrict x) {
+  const uint32_t *restrict ptr = A->ptr, *restrict ind = A->ind;
+  const double *restrict val = A->val;
+  double p0 = 0.0, p1 = 0.0;
+  uint32_t i = 0;
+  for (; i < A->n; ++i) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    uint32_t q = ptr[i];
+    const uint32_t e = ptr[i + 1];
+    for (; q + 4 <= e; q += 4) {
+      s0 += val[q] * x[ind[q]];
+      s1 += val[q + 1] * x[ind[q + 1]];
+      s2 += val[q + 2] * x[ind[q + 2]];
+      s3 += val[q + 3] * x[ind[q + 3]];
+    }
+    for (; q < e; ++q) s0 += val[q] * x[ind[q]];
+    const double r = ((s0 + s1) + (s2 + s3)) * x[i];
+    if (i & 1u) p1 += r; else p0 += r;
+  }
+  return p0 + p1;
+}
+
+double rths_fe_damping_power(const rths_fe_model *m, const double *v) {
+  if (!m || !v || !m->prepared) return 0.0;
+  double p = 0.0;
+  if (m->beta_k != 0.0) {
+    const rths_la_csr Klr = view(m, &m->K_lin_r);
+    double k = csr_quad(&Klr, v);
+    if (m->n_rayleigh_nl > 0) {
+      const rths_la_csr Knr = view(m, &m->K_nl_r);
+      k += csr_quad(&Knr, v);
+    }
+    p += m->beta_k * k;
+  }
+  if (m->alpha_m != 0.0) {
+    double e = 0.0;
+    for (uint32_t i = 0; i < m->n_eq; ++i) e += m->m[i] * v[i] * v[i];
+    p += m->alpha_m * e;
+  }
+  return p;
+}
+
 void rths_fe_commit(rths_fe_model *m) {
   if (!m || !m->prepared) return;
   m->cur = 1u - m->cur;
