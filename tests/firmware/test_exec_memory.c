@@ -69,21 +69,41 @@ static rths_status load(rths_exec *x) {
   return r;
 }
 
-/* every kind fits at the capacity, each laying out only what it needs: with the lumped
- * mass of these chains at most 3 padded matrices (CR: alpha1, G2, G1 = M^-1 C, M^-1;
- * KR / MKR: alpha1, C, G1; explicit: G2, G1), NEWMARK_MOD at most 6 (Pn, T, M^-1 C) */
+/* each kind lays out only what it needs: with the lumped mass of these chains at most 3
+ * padded matrices (CR: alpha1, G2, G1 = M^-1 C, M^-1; KR / MKR: alpha1, C, G1; explicit:
+ * G2, G1), so CR / KR / MKR / explicit fit at the capacity in a pool of
+ * RTHS_INT_POOL_MATS = 3; NEWMARK_MOD needs up to 6 (Pn, T, M^-1 C): at the capacity it
+ * is refused by name (RTHS_E_CAPACITY, integrator.kind) with the active configuration
+ * byte-identical, and it runs at the n its need fits (limits.h: 178 for 6 matrices) */
 static void test_kind_needs(void **st) {
   (void)st;
   assert_ok(rths_exec_init(&X));
   const size_t mat = (size_t)RTHS_INT_PAD(RTHS_MAX_DOF) * RTHS_MAX_DOF;
   for (uint32_t kind = 1; kind <= 5; ++kind) {
+    const int big = kind == 4 && RTHS_INT_POOL_MATS < 6;
     const uint32_t len = chain(g_blob[kind & 1], RTHS_MAX_DOF, kind);
-    assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], len));
+    if (big) {
+      const uint32_t a = atomic_load(&X.active);
+      static rths_exec_slot before;
+      memcpy(&before, &X.slot[a], sizeof before);
+      assert_int_equal(rths_exec_stage_blob(&X, g_blob[kind & 1], len), RTHS_E_CAPACITY);
+      int32_t idx = 0;
+      assert_string_equal(rths_exec_stage_key(&X, &idx), "integrator.kind");
+      assert_non_null(strstr(rths_exec_stage_why(&X), "RTHS_INT_POOL_MATS"));
+      assert_memory_equal(&before, &X.slot[a], sizeof before);
+      uint32_t n = RTHS_MAX_DOF;
+      while (6u * RTHS_INT_PAD(n) * n > RTHS_INT_POOL_DOUBLES) --n;
+      const uint32_t l2 = chain(g_blob[kind & 1], n, kind);
+      assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], l2));
+      print_message("kind %u refused at %u DOF, staged at %u\n", kind, RTHS_MAX_DOF, n);
+    } else {
+      assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], len));
+    }
     assert_ok(load(&X));
     const rths_exec_slot *s = &X.slot[atomic_load(&X.active)];
     const size_t used = rths_int_pool_used(&s->integ);
     print_message("kind %u at %u DOF: %zu doubles of the pool (%.2f matrices)\n", kind,
-                  RTHS_MAX_DOF, used, (double)used / (double)mat);
+                  s->model.n, used, (double)used / (double)mat);
     assert_true(used > 0);
     assert_true(used <= (kind == 4 ? 6 : 3) * mat);
   }

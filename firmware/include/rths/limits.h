@@ -89,15 +89,21 @@
 #endif
 
 /* @@ RTHS_INT_POOL_MATS: capacity of the integrator's per-step matrices, in padded n x n
- * matrices at RTHS_MAX_DOF (one pool per integrator context: per configuration slot).
+ * matrices at RTHS_MAX_DOF (one pool per integrator context: per configuration slot): a
+ * budget of RTHS_INT_POOL_MATS * RTHS_INT_PAD(RTHS_MAX_DOF) * RTHS_MAX_DOF doubles.
  * Each kind lays out only what it needs at its n (rths_int_pool_used; the rest of the
  * pool is never written, so never resident on a zero-page context): CR, KR-alpha,
- * MKR-alpha and explicit Newmark with a lumped mass at most 3, a consistent mass up to 6
- * (KR / MKR) or 4 (explicit), the modified Newmark (NEWMARK_MOD) up to 6.  6 holds every
- * kind up to RTHS_MAX_DOF; lower it only for a build that never runs the larger kinds at
- * full size (rths_int_prepare refuses what does not fit with RTHS_E_CAPACITY). */
+ * MKR-alpha and explicit Newmark with a lumped mass at most 3 matrices, a consistent
+ * mass up to 6 (KR / MKR) or 4 (explicit), the modified Newmark (NEWMARK_MOD) up to 6.
+ * 3 (issue 17 item 4, memory by need) holds every lumped-mass CR / KR / MKR / explicit
+ * kind up to RTHS_MAX_DOF; a kind that needs more fits up to a smaller n (6 matrices: n
+ * = 178 at RTHS_MAX_DOF = 256; 5: n = 196; 4: n = 219), beyond it rths_int_prepare refuses it with
+ * RTHS_E_CAPACITY and staging names this limit (key integrator.kind).  6 holds every
+ * kind at RTHS_MAX_DOF (+1.5 MiB per slot at 256 DOF).  Staging also borrows the standby
+ * slot's pool for the model's configuration-time matrices K_init, K_IP, C_IP (3 n x n,
+ * exec_stage.c): keep it >= 3. */
 #ifndef RTHS_INT_POOL_MATS
-#define RTHS_INT_POOL_MATS 6
+#define RTHS_INT_POOL_MATS 3
 #endif
 
 /* @@ RTHS_MAX_ATS_WINDOW: samples in the ATS least-squares window (q = t_l f_s;
