@@ -15,7 +15,9 @@
 #include "rths/model.h"
 
 static rths_model_desc D;
+static rths_model_desc_store DS; /* its K_lin, C, samples (rths_model_desc_bind) */
 static rths_model M, SNAP;
+static rths_model_mats_store MXS;
 static rths_model_mats MX; /* configuration-time matrices (scratch) */
 
 enum { E_LIN, E_BIL, E_BW, E_CU, E_VT, E_MX, N_EL };
@@ -125,7 +127,7 @@ static void baseline(rths_model_desc *d) {
   X("Rayleigh mode_b > n", RTHS_E_MODEL_DAMPING, d->mode_b = 4)                             \
   X("Rayleigh equal modes", RTHS_E_MODEL_DAMPING, d->mode_b = 1)                            \
   X("Rayleigh mode with zero frequency", RTHS_E_MODEL_DAMPING,                              \
-    memset(d->K_lin, 0, sizeof d->K_lin); d->n_elem = 0; d->n_act = 0)                      \
+    memset(d->K_lin, 0, sizeof DS.K_lin); d->n_elem = 0; d->n_act = 0)                      \
   X("GIVEN C not symmetric", RTHS_E_MODEL_DAMPING, d->damping = RTHS_DAMP_GIVEN;            \
     d->C[1] = 5.0)                                                                          \
   X("element type 0", RTHS_E_MODEL_ELEM_TYPE, d->elem[E_LIN].type = 0)                      \
@@ -282,6 +284,8 @@ static void test_known_k2_boucwen(void **st) {
 }
 
 int main(void) {
+  rths_model_desc_bind_store(&D, &DS);
+  MX = rths_model_mats_of(&MXS);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_baseline_prepares),
       cmocka_unit_test(test_prepare_rows),

@@ -13,6 +13,7 @@
 #include "blob_build.h"
 #include "cfg_enc_gen.h"
 #include "rths/exec.h"
+#include "../../firmware/src/exec/exec_internal.h" /* rths_exec_cal_in */
 
 #define RATE 1000.0
 #define ZERO_TICKS 200u
@@ -93,7 +94,16 @@ static void test_readings_and_commands_are_calibrated(void **st) {
   assert_true(last_sample());
   assert_close(samp.ch[RTHS_TC_ACT0_DISP], 0.0035, 1e-15);
   assert_close(samp.ch[RTHS_TC_ACT0_FORCE], 220.0, 1e-12);
-  assert_close(samp.ch[RTHS_TC_ACT0_I_MEAS], 0.4, 1e-15);
+  /* act0.i_meas is published only with an MR damper (rths/telem_select.h) and the ring
+   * stores what the configuration publishes (by need): it reads 0 here, and the
+   * calibrated current is checked in the firmware's calibrated readings (exec_io.c) */
+  assert_close(samp.ch[RTHS_TC_ACT0_I_MEAS], 0.0, 0.0);
+  {
+    rths_hal_in si;
+    const rths_hal_in *r = rths_exec_cal_in(&X, &in, &si);
+    assert_true(r == &si);
+    assert_close(r->current[0], 0.4, 1e-15);
+  }
   /* ARM: the ramp starts at the measured 3.5 mm (SI), towards 3 mm; the command leaves
    * as 400 V/m x cmd - 1 V */
   assert_ok(cmd(RTHS_CMD_ARM));

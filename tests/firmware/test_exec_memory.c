@@ -29,12 +29,12 @@ static void test_budget(void **st) {
                 sizeof(rths_exec), sizeof(rths_exec) / 1048576.0, sizeof(rths_exec_slot),
                 sizeof(rths_telem_ring), sizeof(rths_exec_stage_scratch), rths_int_scratch_bytes());
   const size_t mat = sizeof(double) * RTHS_MAX_DOF * RTHS_MAX_DOF;
-#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
-    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512 && RTHS_INT_POOL_MATS == 6
-  /* per slot: 5 model matrices (M, K_init, K_IP, C_IP; the C copy of the context) and the
-   * full-size K_T less; the context gains one shared scratch of 7 matrices + samples */
-  assert_true(sizeof(rths_exec_slot) + 5 * mat - mat / 64 <= BEFORE_SLOT_BYTES);
-  assert_true(sizeof(rths_exec) < BEFORE_EXEC_BYTES - 3 * mat);
+#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_ARENA == 1048576 && \
+    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512 && RTHS_INT_POOL_MATS == 3
+  /* issue 17 item 4: at least halved at the default capacities */
+  assert_true(sizeof(rths_exec) <= BEFORE_EXEC_BYTES / 2);
+  /* per slot: the pool at 3 matrices (was 6), no configuration-time matrix */
+  assert_true(sizeof(rths_exec_slot) + 3 * mat <= BEFORE_SLOT_BYTES - 3 * mat / 2);
 #endif
   /* the slot's run state: the integrator's pool, the model's K_lin and C (the stability
    * indicator), the NEWMARK_MOD tangent at its own capacity; no configuration-time
@@ -43,7 +43,14 @@ static void test_budget(void **st) {
                    sizeof(double) * RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF);
   assert_int_equal(sizeof(((rths_integrator *)0)->pool), sizeof(double) * RTHS_INT_POOL_DOUBLES);
   assert_true(sizeof(rths_model) < 2 * mat + sizeof(double) * RTHS_MAX_LOAD_SAMPLES + mat / 2);
-  assert_int_equal(sizeof(rths_model_mats), 4 * mat);
+  /* staging scratch: the mass is its only n x n matrix; the description's K_lin, C,
+   * samples are the standby model's arrays and the configuration-time matrices views
+   * into the standby slot (4 pointers) */
+  assert_int_equal(sizeof(rths_model_mats), 4 * sizeof(double *));
+  assert_int_equal(sizeof(rths_model_mats_store), 4 * mat);
+  assert_true(sizeof(rths_exec_stage_scratch) < mat + mat / 4);
+  /* the ring: its arena and a few cache lines of indices */
+  assert_true(sizeof(rths_telem_ring) < RTHS_TELEM_ARENA + 1024);
 }
 
 static uint32_t chain(uint8_t *buf, uint32_t n, uint32_t kind) {
@@ -107,6 +114,39 @@ static void test_kind_needs(void **st) {
     assert_true(used > 0);
     assert_true(used <= (kind == 4 ? 6 : 3) * mat);
   }
+}
+
+/* the description's K_lin / samples and the configuration-time matrices are written in
+ * the standby slot only: a staging rejected late (the integrator refuses NEWMARK_MOD at
+ * the capacity, after the model was prepared in the standby) and one rejected early
+ * (framing) leave the active configuration byte-identical, and it still runs */
+static void test_staging_writes_only_the_standby(void **st) {
+  (void)st;
+  assert_ok(rths_exec_init(&X));
+  const uint32_t len = chain(g_blob[0], 64, 3);
+  assert_ok(rths_exec_stage_blob(&X, g_blob[0], len));
+  assert_ok(load(&X));
+  const uint32_t a = atomic_load(&X.active);
+  static rths_exec_slot before;
+  memcpy(&before, &X.slot[a], sizeof before);
+  if (RTHS_INT_POOL_MATS < 6) {
+    const uint32_t l2 = chain(g_blob[1], RTHS_MAX_DOF, 4);
+    assert_int_equal(rths_exec_stage_blob(&X, g_blob[1], l2), RTHS_E_CAPACITY);
+    assert_memory_equal(&before, &X.slot[a], sizeof before);
+    /* the standby holds that model's K_lin now, and is not valid */
+    assert_int_equal(X.slot[1u - a].valid, 0);
+    assert_int_equal(X.slot[1u - a].model.n, RTHS_MAX_DOF);
+  }
+  g_blob[1][40] ^= 0x5a; /* a corrupted blob */
+  assert_true(rths_exec_stage_blob(&X, g_blob[1], 64) != RTHS_OK);
+  assert_memory_equal(&before, &X.slot[a], sizeof before);
+  /* the standby's model matrices came from the blob: same K_lin as a separate prepare */
+  assert_ok(rths_exec_stage_blob(&X, g_blob[0], len));
+  const rths_exec_slot *sb = &X.slot[1u - atomic_load(&X.active)];
+  assert_memory_equal(sb->model.K_lin, before.model.K_lin, sizeof(double) * 64 * 64);
+  assert_memory_equal(sb->model.C, before.model.C, sizeof(double) * 64 * 64);
+  assert_memory_equal(sb->integ.pool, before.integ.pool,
+                      sizeof(double) * rths_int_pool_used(&before.integ));
 }
 
 /* one thread stages into each of two contexts, alternating two configurations, while the
@@ -195,6 +235,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_budget),
       cmocka_unit_test(test_kind_needs),
+      cmocka_unit_test(test_staging_writes_only_the_standby),
       cmocka_unit_test(test_threads),
       cmocka_unit_test(test_zeroed),
   };

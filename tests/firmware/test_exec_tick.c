@@ -136,13 +136,15 @@ static void test_nan_force_ramps_to_hold(void **st) {
   assert_true(fabs(out.cmd_disp[0] - before) <= vdt);
   double prev = out.cmd_disp[0];
   uint64_t n0 = rths_telem_count(rths_exec_telem(&X));
+  const uint64_t d0 = rths_exec_telem(&X)->dropped;
   for (int k = 0; k < 2000; ++k) {
     lab_tick();
     assert_true(fabs(out.cmd_disp[0] - prev) <= vdt);
     prev = out.cmd_disp[0];
   }
+  /* every sample stored, or the ring (by need, RTHS_TELEM_ARENA) full and counting */
   assert_true(rths_telem_count(rths_exec_telem(&X)) >= n0 + 2000 ||
-              rths_telem_count(rths_exec_telem(&X)) == RTHS_TELEM_RING);
+              rths_exec_telem(&X)->dropped > d0);
   /* START is illegal now; RESET returns to CONFIGURED */
   assert_int_equal(cmd(RTHS_CMD_START), RTHS_E_EXEC_STATE);
   assert_ok(cmd(RTHS_CMD_RESET));

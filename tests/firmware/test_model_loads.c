@@ -9,7 +9,9 @@
 #define TOL_LOAD 1e-12 /* relative to the amplitude */
 
 static rths_model_desc D;
+static rths_model_desc_store DS; /* its K_lin, C, samples (rths_model_desc_bind) */
 static rths_model M;
+static rths_model_mats_store MXS;
 static rths_model_mats MX; /* configuration-time matrices (scratch) */
 
 /* seed 003 10-story frame: the ramp acts at the top floor (eq. 25), T1 = 1 s */
@@ -117,6 +119,8 @@ static void test_ground_motion_and_table(void **st) {
 }
 
 int main(void) {
+  rths_model_desc_bind_store(&D, &DS);
+  MX = rths_model_mats_of(&MXS);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_ramp_and_sine_train),
       cmocka_unit_test(test_ground_motion_and_table),

@@ -14,7 +14,9 @@
 #define TOL_ASM 1e-12      /* assembly, relative to the largest entry */
 
 static rths_model_desc D;
+static rths_model_desc_store DS; /* its K_lin, C, samples (rths_model_desc_bind) */
 static rths_model M1, SNAP;
+static rths_model_mats_store MXS;
 static rths_model_mats MX; /* the configuration-time matrices of M1 */
 static double Phi[RTHS_MAX_DOF * RTHS_MAX_DOF], W2[RTHS_MAX_DOF];
 static double KT[RTHS_MAX_DOF * RTHS_MAX_DOF];
@@ -387,6 +389,8 @@ static void test_no_heap_all_elements(void **st) {
 }
 
 int main(void) {
+  rths_model_desc_bind_store(&D, &DS);
+  MX = rths_model_mats_of(&MXS);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_seed001_wall),
       cmocka_unit_test(test_seed003_frame),

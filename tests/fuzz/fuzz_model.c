@@ -20,7 +20,9 @@
 #include "rths/model.h"
 
 static rths_model_desc D;
+static rths_model_desc_store DS; /* its K_lin, C, samples (rths_model_desc_bind) */
 static rths_model M, SNAP; /* SNAP == M between inputs */
+static rths_model_mats_store MXS;
 static rths_model_mats MX; /* configuration-time matrices (scratch) */
 static uint8_t gen[65536];
 
@@ -84,6 +86,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (size < 1) return 0;
+  rths_model_desc_bind_store(&D, &DS);
+  MX = rths_model_mats_of(&MXS);
   rths_model_desc_init(&D);
   fz_reader r;
   fz_init(&r, data + 1, size - 1);

@@ -83,11 +83,17 @@ typedef struct {
 } rths_exec_cal;
 
 /* Staging scratch (comm thread only): what a configuration is built from and never read
- * by the tick.  One per context, shared by both slots (only the standby is staged). */
+ * by the tick.  One per context, shared by both slots (only the standby is staged).
+ * Only what preparing needs and no slot keeps: the mass, iota, loads, elements.  The
+ * description's K_lin, C and load samples are decoded straight into the standby slot's
+ * model (rths_model_desc_bind), and the configuration-time matrices are views on the
+ * standby slot's storage: C = its model's C, K_init / K_IP / C_IP (3 n^2) in its
+ * integrator's pool, which rths_int_prepare reads before it lays out its own matrices
+ * there (exec_stage.c). */
 typedef struct {
   rths_model_desc desc; /* the numerical substructure from the decoded records */
-  rths_model_mats mats; /* its configuration-time matrices (C_IP: + the hybrid-damper parts;
-                           NEWMARK_MOD: K_IP becomes the experimental tangent K_e0) */
+  rths_model_mats mats; /* views: its configuration-time matrices (C_IP: + the hybrid-damper
+                           parts; NEWMARK_MOD: K_IP becomes the experimental tangent K_e0) */
 } rths_exec_stage_scratch;
 
 /* One prepared configuration. */
@@ -128,6 +134,10 @@ typedef struct {
   uint32_t has_cal;                /* 1: act_cal records: readings / commands are in lab units */
   rths_exec_cal cal[RTHS_MAX_ACT];
   uint32_t zero_ticks;             /* ticks the zeroing step averages (0: no zeroing) */
+  /* the telemetry channels it publishes (rths/telem_select.h), computed at staging: the
+   * ring stores only these per sample; telem_id names the list (unique per staging) */
+  uint32_t telem_n, telem_id;
+  uint16_t telem_idx[RTHS_TELEM_CHANNELS];
   /* scratch of the step (RT thread only); K_T: the NEWMARK_MOD tangent, refactored only
    * for n <= RTHS_INT_TANGENT_MAX_DOF (rths_int_set_tangent), so held at that size */
   double u1[RTHS_MAX_DOF], v1[RTHS_MAX_DOF], Rnum[RTHS_MAX_DOF], R[RTHS_MAX_DOF],
@@ -160,6 +170,7 @@ typedef struct rths_exec {
                                      matrices: one, shared by both slots */
   rths_ctl_lti_casc_config lti_cfg;            /* an actuator's LTI cascade being staged */
   rths_ctl_lti lti_scratch[RTHS_LTI_MAX_STAGES]; /* its blocks until accepted */
+  uint32_t telem_gen;              /* last telem_id given to a staged slot */
   const char *stage_why;           /* constant text naming the rejected field, or NULL */
   const char *stage_key;           /* the TOML key it names, or NULL */
   int32_t stage_index;             /* actuator / list index of the record, -1 none */
@@ -184,6 +195,7 @@ typedef struct rths_exec {
   uint64_t fault_tick;
   uint32_t last_error;             /* first step error of the run (rths_status) */
   uint64_t telem_seq;
+  uint32_t telem_layout;           /* telem_id of the ring's producer layout, 0 = whole table */
 
   /* status snapshot for the comm thread: seqlock (odd = being written) */
   _Atomic uint32_t st_seq;

@@ -28,8 +28,10 @@
  *   driven to u1 and its force is measured there, so only the force form is realisable.
  *
  * Memory: the context is large static storage (a pool of RTHS_INT_POOL_MATS padded
- * RTHS_MAX_DOF^2 matrices, from which each kind takes what it needs) -- declare it static.  prepare uses file-static scratch (not reentrant, call
- * it from the configuration thread only, like the la.h configuration functions).
+ * RTHS_MAX_DOF^2 matrices, a budget from which each kind takes what it needs at its n;
+ * a kind that needs more than the budget at this n is refused) -- declare it static.
+ * prepare uses file-static scratch (not reentrant, call it from the configuration
+ * thread only, like the la.h configuration functions).
  * Per step: no heap, no system calls, a fixed number of matrix-vector products with
  * matrices packed at leading dimension n (see rths_int_step_bytes()).
  */
@@ -187,7 +189,11 @@ RTHS_MUST_CHECK rths_status rths_int_params_of(const rths_int_config *cfg,
  * RTHS_E_INT_PARAM, RTHS_E_SIZE (n = 0), RTHS_E_CAPACITY (n > RTHS_MAX_DOF, or the kind's
  * matrices at this n do not fit in the pool: RTHS_INT_POOL_MATS),
  * RTHS_E_NONFINITE, RTHS_E_INT_SINGULAR.  On failure *it is unchanged (an earlier
- * preparation stays usable).  Success discards any previous state (phase PREPARED). */
+ * preparation stays usable).  Success discards any previous state (phase PREPARED).
+ * The inputs K_ip, C_ip and cfg->K_e0 may lie in it->pool (exec staging keeps the
+ * model's configuration-time matrices there): they are read completely before the pool
+ * is written (it is built in the file-static scratch and copied last); then, of course,
+ * a failure leaves the pool holding them.  M and C must not lie in it->pool. */
 RTHS_MUST_CHECK rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg,
                                             uint32_t n, const double *M, const double *C,
                                             const double *K_ip, const double *C_ip);

@@ -118,11 +118,18 @@
 #define RTHS_MAX_FILTER_ORDER 8
 #endif
 
-/* @@ RTHS_TELEM_RING: telemetry samples buffered between the tick and the
- * communication thread (power of two).  8192 = 2 s at 4096 Hz (a sample holds the
- * whole channel table, RTHS_TELEM_CHANNELS doubles: about 550 B at RTHS_MAX_ACT = 8). */
-#ifndef RTHS_TELEM_RING
-#define RTHS_TELEM_RING 8192
+/* @@ RTHS_TELEM_ARENA: bytes of the telemetry ring between the tick and the
+ * communication thread (power of two, >= 4096).  The ring stores by need: each sample
+ * holds only the channels its configuration publishes (rths/telem_select.h) plus 16 B
+ * (header, sequence number), so its capacity in samples is the arena over the sample's
+ * width.  1 MiB at 4096 Hz: the whole table (RTHS_TELEM_CHANNELS = 82 channels at
+ * RTHS_MAX_ACT = 8, 672 B: before any configuration) 1560 samples = 0.38 s; a typical
+ * subset of 24 channels (208 B) 5041 samples = 1.23 s; 12 channels (an actuator-only
+ * configuration, 112 B) 9362 samples = 2.3 s.  The comm thread drains it every 5 ms
+ * (docs/target-pc.md); a sample that does not fit is dropped and counted
+ * (status.telem_dropped). */
+#ifndef RTHS_TELEM_ARENA
+#define RTHS_TELEM_ARENA 1048576
 #endif
 
 
@@ -306,8 +313,8 @@
 #define RTHS_SP_MAX_FACTOR 1048576
 #endif
 
-#if (RTHS_TELEM_RING & (RTHS_TELEM_RING - 1)) != 0
-#error "RTHS_TELEM_RING must be a power of two"
+#if (RTHS_TELEM_ARENA & (RTHS_TELEM_ARENA - 1)) != 0 || RTHS_TELEM_ARENA < 4096
+#error "RTHS_TELEM_ARENA must be a power of two >= 4096"
 #endif
 
 #endif /* RTHS_LIMITS_H */

@@ -6,9 +6,10 @@
  *   R = K_lin u + sum of element forces + sum of measured specimen forces (scaled),
  *   F = -M iota ag(t) + sum of nodal load patterns.
  *
- * Configuration time: fill an rths_model_desc (rths_model_desc_init sets defaults), then
- * rths_model_prepare() validates EVERYTHING and only then writes the model; a rejected
- * description leaves the model untouched (byte for byte).  prepare uses the Eigen
+ * Configuration time: bind the description's arrays (rths_model_desc_bind), fill it
+ * (rths_model_desc_init sets defaults), then rths_model_prepare() validates EVERYTHING and
+ * only then writes the model; a rejected description leaves the model untouched (byte
+ * for byte) -- except arrays of the model the caller bound as the description's own.  prepare uses the Eigen
  * routines of la.h (static scratch): not reentrant, never from the tick.
  *
  * Per step (allocation-free, no I/O, bounded time): rths_model_restoring, _commit,
@@ -68,14 +69,20 @@ typedef struct {
                          finite, != 0; default 1 */
 } rths_exp_dof;
 
+/* A description's three large arrays are bound storage (rths_model_desc_bind), not part
+ * of the description: a tool or test binds an rths_model_desc_store; exec staging binds
+ * the standby slot's own run-state arrays (rths_model.K_lin, .C, .samples), so the
+ * decoded matrices and samples are written once, where the model keeps them. */
 typedef struct {
   uint32_t n;                               /* DOFs, 1..RTHS_MAX_DOF */
   double M[RTHS_MAX_DOF * RTHS_MAX_DOF];    /* mass, kg: SPD */
-  double K_lin[RTHS_MAX_DOF * RTHS_MAX_DOF];/* linear stiffness, N/m: symmetric, may be 0 */
+  double *K_lin;                            /* linear stiffness, N/m: symmetric, may be 0
+                                               (bound: RTHS_MAX_DOF^2 doubles) */
   uint32_t damping;                         /* rths_damping_kind */
   double zeta;                              /* RAYLEIGH: damping ratio at both modes, >= 0 */
   uint32_t mode_a, mode_b;                  /* RAYLEIGH: mode numbers, 1-based, distinct, <= n */
-  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];    /* GIVEN: damping, N s/m: symmetric */
+  double *C;                                /* GIVEN: damping, N s/m: symmetric (bound:
+                                               RTHS_MAX_DOF^2 doubles) */
   /* ground motion: F -= M iota ag(t); ag(t) = ag_scale * samples[ag_offset + k] at
    * t = k ag_dt, linear interpolation, 0 after the record.  ag_count = 0: none. */
   double iota[RTHS_MAX_DOF];                /* influence vector (dimensionless) */
@@ -85,25 +92,51 @@ typedef struct {
   uint32_t n_loads;                         /* <= RTHS_MAX_LOADS */
   rths_load_pattern loads[RTHS_MAX_LOADS];
   uint32_t n_samples;                       /* used entries of samples, <= RTHS_MAX_LOAD_SAMPLES */
-  double samples[RTHS_MAX_LOAD_SAMPLES];    /* one pool for every tabulated signal */
+  double *samples;                          /* one pool for every tabulated signal (bound:
+                                               RTHS_MAX_LOAD_SAMPLES doubles) */
   uint32_t n_elem;                          /* <= RTHS_MAX_ELEM */
   rths_elem_desc elem[RTHS_MAX_ELEM];
   uint32_t n_act;                           /* <= RTHS_MAX_ACT */
   rths_exp_dof act[RTHS_MAX_ACT];
 } rths_model_desc;
 
+/* Storage for a description's K_lin, C and samples (tools, tests). */
+typedef struct {
+  double K_lin[RTHS_MAX_DOF * RTHS_MAX_DOF];
+  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];
+  double samples[RTHS_MAX_LOAD_SAMPLES];
+} rths_model_desc_store;
+
+/* Binds the description's arrays (capacity-sized: RTHS_MAX_DOF^2, RTHS_MAX_DOF^2,
+ * RTHS_MAX_LOAD_SAMPLES doubles).  They may be the arrays of the model being prepared
+ * (K_lin = m->K_lin, C = m->C, samples = m->samples: exec staging into a standby slot);
+ * then a rejected prepare leaves those arrays of m holding the description. */
+void rths_model_desc_bind(rths_model_desc *d, double *K_lin, double *C, double *samples);
+void rths_model_desc_bind_store(rths_model_desc *d, rths_model_desc_store *st);
+
 /* The configuration-time matrices of a prepared model: what the integrator is built
  * from (rths_int_prepare), never read by the per-step functions.  Kept out of
- * rths_model (the run state) so that one instance -- configuration scratch -- serves
- * any number of prepared models (exec stages both configuration slots through one).
- * n x n column-major, leading dimension n; the mass is the description's d->M. */
+ * rths_model (the run state) and given as views on the caller's storage: n x n
+ * column-major, leading dimension n (n^2 doubles each, four distinct arrays, none the
+ * description's); the mass is the description's d->M.  exec staging points C at the
+ * standby model's own m->C and K_init, K_IP, C_IP into the standby slot's integrator
+ * pool (3 n^2 doubles, consumed by rths_int_prepare before it writes the pool). */
 typedef struct {
-  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];      /* EOM damping (none / Rayleigh / given), N s/m;
-                                                 built here, then copied to rths_model.C */
-  double K_init[RTHS_MAX_DOF * RTHS_MAX_DOF]; /* K_lin + element initial tangents, N/m */
-  double K_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];   /* K_init + sum k_est w w^T (modes, Rayleigh), N/m */
-  double C_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];   /* C + element initial damping + sum c_est w w^T, N s/m */
+  double *C;      /* EOM damping (none / Rayleigh / given), N s/m; built here, then
+                     copied to rths_model.C (no copy when it is m->C) */
+  double *K_init; /* K_lin + element initial tangents, N/m */
+  double *K_IP;   /* K_init + sum k_est w w^T (modes, Rayleigh), N/m */
+  double *C_IP;   /* C + element initial damping + sum c_est w w^T, N s/m */
 } rths_model_mats;
+
+/* Storage for the four matrices at the capacity (tools, tests) and its views. */
+typedef struct {
+  double C[RTHS_MAX_DOF * RTHS_MAX_DOF];
+  double K_init[RTHS_MAX_DOF * RTHS_MAX_DOF];
+  double K_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];
+  double C_IP[RTHS_MAX_DOF * RTHS_MAX_DOF];
+} rths_model_mats_store;
+rths_model_mats rths_model_mats_of(rths_model_mats_store *st);
 
 /* The run state of a prepared model: what the per-step functions read. */
 typedef struct {
@@ -133,8 +166,8 @@ typedef struct {
   rths_exp_dof act[RTHS_MAX_ACT];
 } rths_model;
 
-/* Zeroes d and sets the defaults: ag_scale = 1, every act[k].force_scale = 1,
- * act[k].dof_i = -1, elem[k].dof_i = -1. */
+/* Zeroes d (and its bound arrays; the bindings are kept) and sets the defaults:
+ * ag_scale = 1, every act[k].force_scale = 1, act[k].dof_i = -1, elem[k].dof_i = -1. */
 void rths_model_desc_init(rths_model_desc *d);
 
 /* rths_model_desc_init for a model of n DOFs (1..RTHS_MAX_DOF): zeroes only what such a
@@ -148,10 +181,11 @@ void rths_model_desc_init_n(rths_model_desc *d, uint32_t n);
 void rths_model_desc_set_diag_mass(rths_model_desc *d, uint32_t n, const double *m);
 
 /* Validates d completely, then prepares m (the run state) and mx (the configuration-time
- * matrices C, K_init, K_IP, C_IP; scratch: its content is undefined after a rejection).
+ * matrices C, K_init, K_IP, C_IP; scratch: its content is undefined after a rejection;
+ * mx->C may be m->C, the description's arrays may be m's: see rths_model_desc_bind).
  * Only the first n x n entries (leading dimension n) of each array are written, and of
  * m only what a model of d's size uses.  Codes (checked in this order):
- *  RTHS_E_NULL; RTHS_E_SIZE (n = 0); RTHS_E_CAPACITY (n, n_elem, n_act, n_loads,
+ *  RTHS_E_NULL (also an unbound array of d or mx); RTHS_E_SIZE (n = 0); RTHS_E_CAPACITY (n, n_elem, n_act, n_loads,
  *  n_samples over limits.h); RTHS_E_NONFINITE (NaN/Inf in M, K_lin, C (GIVEN), iota,
  *  used samples, load fields, actuator fields, zeta, ag fields);
  *  RTHS_E_MODEL_MASS (M not SPD); RTHS_E_MODEL_STIFFNESS (K_lin not symmetric);

@@ -24,6 +24,10 @@ void rths_exec_publish_status(rths_exec *x);
 void rths_exec_push_sample(rths_exec *x, const rths_exec_slot *s, const rths_hal_in *in,
                            const rths_hal_out *out, double t_run);
 
+/* telem_select.c (staging): the channels a configured slot publishes, in table order;
+ * writes at most cap of them, returns how many (<= RTHS_TELEM_CHANNELS) */
+uint32_t rths_exec_telem_rule(const rths_exec_slot *s, uint16_t *idx, uint32_t cap);
+
 /* exec_io.c */
 void rths_exec_stage_cal(rths_exec_slot *s, const rths_cfg *c);           /* staging */
 /* the tick's readings in SI: lab itself without act_cal, else *si filled */

@@ -355,6 +355,23 @@ static rths_status configure_act(rths_exec *x, rths_exec_slot *s, uint32_t k, co
 
 /* ---- integrator and safety --------------------------------------------------------- */
 
+/* The model's configuration-time matrices (rths_model_mats) as views on the standby slot:
+ * C is the run state's own m->C (no copy), K_init, K_IP, C_IP are n x n blocks at the
+ * start of the slot's integrator pool.  rths_int_prepare reads K_IP / C_IP / K_e0 (and
+ * the model's C) completely before it writes the pool (it builds the pool in its own
+ * scratch and copies it last): no second set of matrices, in the context or outside. */
+_Static_assert(RTHS_INT_POOL_DOUBLES >= 3u * (size_t)RTHS_MAX_DOF * RTHS_MAX_DOF,
+               "the integrator pool holds K_init, K_IP, C_IP while a slot is staged");
+static void bind_mats(rths_exec *x, rths_exec_slot *s, uint32_t n) {
+  const size_t nn = (size_t)n * n;
+  double *p = s->integ.pool;
+  rths_model_mats *mx = &x->scratch.mats;
+  mx->C = s->model.C;
+  mx->K_init = p;
+  mx->K_IP = p + nn;
+  mx->C_IP = p + 2 * nn;
+}
+
 static rths_status prepare_integrator(rths_exec *x, rths_exec_slot *s, const rths_cfg *c) {
   rths_int_config_init(&s->int_cfg, (rths_int_kind)c->integrator.kind, s->dt_int);
   s->int_cfg.rho_inf = c->integrator.rho_inf;
@@ -565,6 +582,10 @@ static rths_status stage_locked(rths_exec *x, const uint8_t *blob, uint32_t len)
     if (st != RTHS_OK) return reject(x, w ? w : "FE model rejected", k, i, st);
   } else if (s->has_model) {
     const char *w = NULL;
+    /* decoded once, where the run state keeps them: K_lin, C, samples of the standby
+     * model; the configuration-time matrices in the standby slot (see bind_mats) */
+    rths_model_desc_bind(&x->scratch.desc, s->model.K_lin, s->model.C, s->model.samples);
+    bind_mats(x, s, c->model.n);
     st = rths_exec_model_desc(c, &x->scratch.desc, &w);
     if (st != RTHS_OK)
       return reject(x, w ? w : "model records", w && w[0] == 'g' ? "ground_motion.file" : "load[].values", -1, st);
@@ -591,6 +612,9 @@ static rths_status stage_locked(rths_exec *x, const uint8_t *blob, uint32_t len)
   rths_exec_stage_cal(s, c); /* exec_io.c: validated by the decoder (gains nonzero) */
 
   s->crc = rths_crc32(blob + RTHS_BLOB_HEADER, len - RTHS_BLOB_HEADER);
+  s->telem_n = rths_exec_telem_rule(s, s->telem_idx, RTHS_TELEM_CHANNELS);
+  if (++x->telem_gen == 0u) x->telem_gen = 1u; /* 0: the whole table (no configuration) */
+  s->telem_id = x->telem_gen;
   s->valid = 1;
   atomic_store_explicit(&x->standby_ready, 1, memory_order_release);
   return RTHS_OK;

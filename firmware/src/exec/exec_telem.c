@@ -106,5 +106,11 @@ void rths_exec_push_sample(rths_exec *x, const rths_exec_slot *s, const rths_hal
   ch[RTHS_TC_IFF_QD] = s->act[0].qd;
   ch[RTHS_TC_MR_F_DESIRED] = s->act[0].f_desired;
   ch[RTHS_TC_TICK_NS] = (double)x->last_tick_ns;
+  /* the ring stores the channels the configuration publishes (a layout record on change) */
+  const uint32_t lid = s->valid ? s->telem_id : 0u;
+  if (lid != x->telem_layout) {
+    rths_telem_set_layout(&x->ring, lid ? s->telem_idx : NULL, lid ? s->telem_n : 0u);
+    x->telem_layout = lid;
+  }
   (void)rths_telem_push(&x->ring, &ts);
 }

@@ -1,7 +1,9 @@
-/* telem_select.c -- the telemetry channels a configuration uses (rths/telem_select.h). */
+/* telem_select.c -- the telemetry channels a configuration uses (rths/telem_select.h):
+ * the rule, applied at staging (the slot keeps the list; the ring stores just these). */
 #include "rths/telem_select.h"
 
 #include "rths/config_blob.h"
+#include "exec_internal.h"
 
 static uint32_t put(uint16_t *idx, uint32_t cap, uint32_t n, uint32_t ch) {
   if (n < cap) idx[n] = (uint16_t)ch;
@@ -16,6 +18,14 @@ uint32_t rths_exec_telem_select(const rths_exec *x, uint16_t *idx, uint32_t cap)
     for (uint32_t k = 0; k < RTHS_TELEM_CHANNELS; ++k) n = put(idx, cap, n, k);
     return n;
   }
+  /* the list staging computed with the same rule (rths_exec_telem_rule): what the ring
+   * stores for this configuration */
+  for (uint32_t k = 0; k < s->telem_n; ++k) n = put(idx, cap, n, s->telem_idx[k]);
+  return n;
+}
+
+uint32_t rths_exec_telem_rule(const rths_exec_slot *s, uint16_t *idx, uint32_t cap) {
+  uint32_t n = 0;
   n = put(idx, cap, n, RTHS_TC_T);
   n = put(idx, cap, n, RTHS_TC_TICK);
   n = put(idx, cap, n, RTHS_TC_STATE);

@@ -504,7 +504,9 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
     bytes = (kr ? (mode == MODE_KR_FULL ? 2 : 1) * nq : 0) + (c_zero ? 0 : nq) + (g1_diag ? n : nq);
   }
 
-  /* ---- accepted: commit into *it -------------------------------------------------- */
+  /* ---- accepted: commit into *it --------------------------------------------------
+   * K_ip, C_ip and Ke0 are not read from here on: they may lie in it->pool
+   * (rths/integrator.h; exec staging keeps the model's K_init / K_IP / C_IP there) */
   memset(it, 0, offsetof(rths_integrator, pool));
   it->cfg = *cfg;
   it->cfg.K_e0 = NULL;

@@ -10,12 +10,42 @@
 #include "rths/units.h"
 
 /* configuration-time scratch (prepare is not reentrant, like la.h); the matrices are
- * built in the caller's rths_model_mats */
+ * built in the caller's rths_model_mats (views), the description's large arrays are
+ * bound storage (rths_model_desc_bind) */
 static double s_w2[RTHS_MAX_DOF];
+
+void rths_model_desc_bind(rths_model_desc *d, double *K_lin, double *C, double *samples) {
+  if (!d) return;
+  d->K_lin = K_lin;
+  d->C = C;
+  d->samples = samples;
+}
+
+void rths_model_desc_bind_store(rths_model_desc *d, rths_model_desc_store *st) {
+  if (!d || !st) return;
+  rths_model_desc_bind(d, st->K_lin, st->C, st->samples);
+}
+
+rths_model_mats rths_model_mats_of(rths_model_mats_store *st) {
+  rths_model_mats m = {NULL, NULL, NULL, NULL};
+  if (st) {
+    m.C = st->C;
+    m.K_init = st->K_init;
+    m.K_IP = st->K_IP;
+    m.C_IP = st->C_IP;
+  }
+  return m;
+}
 
 void rths_model_desc_init(rths_model_desc *d) {
   if (!d) return;
+  double *K = d->K_lin, *C = d->C, *S = d->samples;
   memset(d, 0, sizeof(*d));
+  rths_model_desc_bind(d, K, C, S);
+  const size_t cap = (size_t)RTHS_MAX_DOF * RTHS_MAX_DOF;
+  if (K) memset(K, 0, sizeof(double) * cap);
+  if (C) memset(C, 0, sizeof(double) * cap);
+  if (S) memset(S, 0, sizeof(double) * RTHS_MAX_LOAD_SAMPLES);
   d->ag_scale = 1.0;
   for (uint32_t k = 0; k < RTHS_MAX_ACT; ++k) {
     d->act[k].dof_i = -1;
@@ -33,8 +63,8 @@ void rths_model_desc_init_n(rths_model_desc *d, uint32_t n) {
   memset(d, 0, offsetof(rths_model_desc, M));
   const size_t nn = (size_t)n * n;
   memset(d->M, 0, sizeof(double) * nn);
-  memset(d->K_lin, 0, sizeof(double) * nn);
-  memset(d->C, 0, sizeof(double) * nn);
+  if (d->K_lin) memset(d->K_lin, 0, sizeof(double) * nn);
+  if (d->C) memset(d->C, 0, sizeof(double) * nn);
   memset(d->iota, 0, sizeof(double) * n);
   d->damping = 0;
   d->zeta = 0.0;
@@ -194,6 +224,8 @@ static rths_status validate(const rths_model_desc *d) {
 
 rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_model_mats *mx) {
   if (!m || !d || !mx) return RTHS_E_NULL;
+  if (!d->K_lin || !d->C || !d->samples || !mx->C || !mx->K_init || !mx->K_IP || !mx->C_IP)
+    return RTHS_E_NULL;
   rths_status s = validate(d);
   if (s != RTHS_OK) return s;
   const uint32_t n = d->n;
@@ -220,7 +252,7 @@ rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_mod
 
   /* damping */
   double a0 = 0.0, a1 = 0.0;
-  memset(s_C, 0, sizeof(double) * nn);
+  if (d->damping != RTHS_DAMP_GIVEN) memset(s_C, 0, sizeof(double) * nn);
   if (d->damping == RTHS_DAMP_RAYLEIGH) {
     const double w2a = s_w2[d->mode_a - 1], w2b = s_w2[d->mode_b - 1];
     if (!(w2a > 0.0) || !(w2b > 0.0)) return RTHS_E_MODEL_DAMPING;
@@ -229,7 +261,7 @@ rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_mod
     a0 = 2.0 * wa * wb * d->zeta / (wa + wb); /* seed 001 eq. 4 */
     a1 = 2.0 * d->zeta / (wa + wb);
     for (size_t i = 0; i < nn; ++i) s_C[i] = a0 * d->M[i] + a1 * s_KIP[i];
-  } else if (d->damping == RTHS_DAMP_GIVEN) {
+  } else if (d->damping == RTHS_DAMP_GIVEN && s_C != d->C) {
     memcpy(s_C, d->C, sizeof(double) * nn);
   }
   memcpy(s_CIP, s_C, sizeof(double) * nn);
@@ -246,8 +278,8 @@ rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_mod
    * of *m is never read. */
   m->prepared = 0;
   m->n = n;
-  memcpy(m->K_lin, d->K_lin, sizeof(double) * nn);
-  memcpy(m->C, s_C, sizeof(double) * nn);
+  if (m->K_lin != d->K_lin) memcpy(m->K_lin, d->K_lin, sizeof(double) * nn);
+  if (m->C != s_C) memcpy(m->C, s_C, sizeof(double) * nn);
   m->M_diag = 1;
   m->K_lin_zero = 1;
   for (uint32_t j = 0; j < n; ++j)
@@ -268,7 +300,7 @@ rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_mod
   m->n_loads = d->n_loads;
   for (uint32_t l = 0; l < d->n_loads; ++l) m->loads[l] = d->loads[l];
   m->n_samples = d->n_samples;
-  memcpy(m->samples, d->samples, sizeof(double) * d->n_samples);
+  if (m->samples != d->samples) memcpy(m->samples, d->samples, sizeof(double) * d->n_samples);
   m->n_elem = d->n_elem;
   for (uint32_t k = 0; k < d->n_elem; ++k) {
     m->elem[k] = d->elem[k];
