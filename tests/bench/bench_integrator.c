@@ -240,8 +240,16 @@ int main(void) {
       rths_int_config cb = cfg;
       cfg.kernel = RTHS_INT_KERNEL_FUSED;
       cb.kernel = RTHS_INT_KERNEL_BASELINE;
-      if (rths_int_prepare(&g_f, &cfg, n, M, C, K, C) != RTHS_OK ||
-          rths_int_prepare(&g_b, &cb, n, M, C, K, C) != RTHS_OK) {
+      const rths_status pf = rths_int_prepare(&g_f, &cfg, n, M, C, K, C);
+      if (pf == RTHS_E_CAPACITY) { /* memory by need: the pool's budget (limits.h) */
+        uint32_t m = n;
+        while (m > 1 && rths_int_prepare(&g_f, &cfg, m, M, C, K, C) == RTHS_E_CAPACITY) --m;
+        printf("| %s | %u | refused: needs more than RTHS_INT_POOL_MATS = %d matrices at this n "
+               "(fits up to n = %u) | | | | | | | | |\n",
+               kind_name(kinds[q]), n, RTHS_INT_POOL_MATS, m);
+        continue;
+      }
+      if (pf != RTHS_OK || rths_int_prepare(&g_b, &cb, n, M, C, K, C) != RTHS_OK) {
         printf("| %s | %u | prepare failed | | | | | | | | |\n", kind_name(kinds[q]), n);
         continue;
       }

@@ -97,8 +97,10 @@ const char *rths_exec_stage_why(const rths_exec *x);
 const char *rths_exec_stage_key(const rths_exec *x, int32_t *index);
 
 /* The numerical substructure's description from decoded records (rths_cfg_decode):
- * what staging feeds to rths_model_prepare.  RTHS_E_CAPACITY when the ground motion and
- * the load tables together exceed RTHS_MAX_LOAD_SAMPLES (*why names it). */
+ * what staging feeds to rths_model_prepare.  d's K_lin, C and samples must be bound
+ * (rths_model_desc_bind; staging binds the standby model's arrays): RTHS_E_NULL if not.
+ * RTHS_E_CAPACITY when the ground motion and the load tables together exceed
+ * RTHS_MAX_LOAD_SAMPLES (*why names it). */
 RTHS_MUST_CHECK rths_status rths_exec_model_desc(const rths_cfg *c, rths_model_desc *d,
                                                 const char **why);
 

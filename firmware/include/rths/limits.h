@@ -96,12 +96,12 @@
  * MKR-alpha and explicit Newmark with a lumped mass at most 3 matrices, a consistent
  * mass up to 6 (KR / MKR) or 4 (explicit), the modified Newmark (NEWMARK_MOD) up to 6.
  * 3 (issue 17 item 4, memory by need) holds every lumped-mass CR / KR / MKR / explicit
- * kind up to RTHS_MAX_DOF; a kind that needs more fits up to a smaller n (6 matrices: n
- * = 178 at RTHS_MAX_DOF = 256; 5: n = 196; 4: n = 219), beyond it rths_int_prepare refuses it with
- * RTHS_E_CAPACITY and staging names this limit (key integrator.kind).  6 holds every
- * kind at RTHS_MAX_DOF (+1.5 MiB per slot at 256 DOF).  Staging also borrows the standby
- * slot's pool for the model's configuration-time matrices K_init, K_IP, C_IP (3 n x n,
- * exec_stage.c): keep it >= 3. */
+ * kind up to RTHS_MAX_DOF; a kind that needs more fits up to a smaller n (at
+ * RTHS_MAX_DOF = 256: 6 matrices n <= 178, 5: n <= 196, 4: n <= 219); beyond it
+ * rths_int_prepare refuses it with RTHS_E_CAPACITY and staging names this limit (key
+ * integrator.kind).  6 holds every kind at RTHS_MAX_DOF (+1.5 MiB per slot at 256 DOF).
+ * Staging also borrows the standby slot's pool for the model's configuration-time
+ * matrices K_init, K_IP, C_IP (3 n x n, exec_stage.c): keep it >= 3. */
 #ifndef RTHS_INT_POOL_MATS
 #define RTHS_INT_POOL_MATS 3
 #endif

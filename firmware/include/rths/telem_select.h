@@ -1,9 +1,10 @@
 /*
  * rths/telem_select.h -- the telemetry channels a configuration uses.
  *
- * Every sample in the firmware's ring carries the whole channel table (rths/telemetry.h:
- * per-actuator channels for every actuator of the build).  What goes on the wire and into
- * the run files is the subset the active configuration uses, in table order:
+ * A telemetry sample is read in the layout of the whole channel table (rths/telemetry.h:
+ * per-actuator channels for every actuator of the build).  What goes on the wire, into
+ * the run files and -- per sample -- into the firmware's ring (by need) is the subset the
+ * active configuration uses, in table order (computed once when it is staged):
  *   always              t, tick, state, fault, tick_ns
  *   actuator k < n_act  act{k}.target, .cmd, .disp, .force; .i_cmd, .i_meas with an MR damper
  *   ATS on actuator 0   ats.a0 .. ats.delay

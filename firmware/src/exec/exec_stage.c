@@ -6,14 +6,18 @@
  * records into module configurations and lets each module's validating prepare /
  * configure have the last word.
  *
- * Memory: the scratch of staging (the decoded records, the model description and the
- * configuration-time matrices the integrator is built from, rths_model_mats) lives in
- * the context, one for both slots: staging is reentrant per context, and those matrices
- * are not part of a slot's run state (make sizes).  The model's, the integrator's and
- * la's preparation keep file-static work matrices of their own (like la.h): a spin flag
- * serialises staging across contexts, so that contexts in several threads of one
- * process (SIL runs on a threaded Dask worker) may stage at the same time.  Comm thread
- * only; the tick never waits on it. */
+ * Memory: the scratch of staging (the decoded records, the model description without
+ * its large arrays) lives in the context, one for both slots: staging is reentrant per
+ * context.  Everything else is written where it stays or into the slot being staged:
+ * the description's K_lin, C and samples are the standby model's own arrays, and the
+ * configuration-time matrices the integrator is built from (rths_model_mats) are views
+ * on the standby slot (its model's C; K_init, K_IP, C_IP in its integrator pool, which
+ * rths_int_prepare consumes before it writes it) -- the active slot is never touched,
+ * so a rejected blob leaves it byte-identical (make sizes; docs/architecture.md).  The
+ * model's, the integrator's and la's preparation keep file-static work matrices of
+ * their own (like la.h): a spin flag serialises staging across contexts, so that
+ * contexts in several threads of one process (SIL runs on a threaded Dask worker) may
+ * stage at the same time.  Comm thread only; the tick never waits on it. */
 #include <math.h>
 #include <stdatomic.h>
 #include <string.h>
@@ -71,7 +75,7 @@ static rths_status take_samples(rths_model_desc *d, const rths_cfg_arr *a, uint3
 
 rths_status rths_exec_model_desc(const rths_cfg *c, rths_model_desc *d, const char **why) {
   if (why) *why = NULL;
-  if (!c || !d) return RTHS_E_NULL;
+  if (!c || !d || !d->K_lin || !d->C || !d->samples) return RTHS_E_NULL;
   if (!c->have_model || !c->have_mass) {
     if (why) *why = "no MODEL / MASS record";
     return RTHS_E_EXEC_CONFIG;
