@@ -51,15 +51,16 @@ int main(void) {
       model - m_klin - m_samp - m_elem - MEMBER(rths_model, C));
   row(4, "dense integrator (per slot)", integ);
   row(6, "matrix pool (RTHS_INT_POOL_MATS padded matrices)", pool);
-  printf("        while the slot is staged the pool first holds K_init, K_IP, C_IP (3 n x n)\n");
+  printf("        while the slot is staged the pool first holds M, K_IP, C_IP (3 n x n; NEWMARK_MOD\n"
+         "        also K_init: 4 n x n)\n");
   row(6, "state vectors, envelopes", integ - pool);
   row(4, "actuators (ATS windows, compensators, controllers)", act);
   row(4, "FE step (rths_exec_fe; see FE parts)", MEMBER(rths_exec_slot, fe_step));
   row(4, "the rest (K_T at RTHS_INT_TANGENT_MAX_DOF, step vectors)",
       slot - model - integ - act - MEMBER(rths_exec_slot, fe_step));
   row(2, "staging scratch (one, shared by both slots)", MEMBER(rths_exec, scratch));
-  row(4, "model description (M, iota, loads, elements)", MEMBER(rths_exec_stage_scratch, desc));
-  row(6, "of which M (n x n at RTHS_MAX_DOF)", MEMBER(rths_model_desc, M));
+  row(4, "model description (iota, loads, elements)", MEMBER(rths_exec_stage_scratch, desc));
+  printf("      its M, K_lin, C, samples: bound to the standby slot (M: its pool)\n");
   row(4, "configuration-time matrices (views into the standby)", MEMBER(rths_exec_stage_scratch, mats));
   row(2, "decoded records (rths_cfg, views into the blob)", MEMBER(rths_exec, stage));
   row(2, "online stability indicator window", MEMBER(rths_exec, ind));
@@ -75,11 +76,12 @@ int main(void) {
   row(4, "FE description (staging)", sizeof(rths_fe_desc));
   printf("outside the context (library configuration-time scratch, static, one per process):\n");
   row(2, "integrator preparation (work matrices + pool being built)", rths_int_scratch_bytes());
-  printf("  nothing moved out of the context (issue 17 item 4): the model's configuration-time\n"
-         "  matrices C, K_init, K_IP, C_IP (%zu B at the capacity) now live in the standby slot\n"
-         "  (C: its model's own C; the others: its integrator pool); the integrator's scratch\n"
-         "  shrank with RTHS_INT_POOL_MATS (the pool it builds)\n",
-         4 * nn);
+  printf("  nothing moved out of the context (issue 17 item 4): the staging scratch's M, K_lin,\n"
+         "  C, samples and the configuration-time matrices C, K_init, K_IP, C_IP (%zu B at the\n"
+         "  capacity) now live in the standby slot (K_lin, C, samples: its model's own arrays;\n"
+         "  M, K_IP, C_IP, K_init: its integrator pool); the integrator's scratch shrank with\n"
+         "  RTHS_INT_POOL_MATS (the pool it builds)\n",
+         7 * nn + sizeof(double) * RTHS_MAX_LOAD_SAMPLES);
 #if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_ARENA == 1048576 && \
     RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512
   printf("before issue 17 item 4 (main 771738f): sizeof(rths_exec) = 28310144 bytes (27.00 "

@@ -43,12 +43,12 @@ static void test_budget(void **st) {
                    sizeof(double) * RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF);
   assert_int_equal(sizeof(((rths_integrator *)0)->pool), sizeof(double) * RTHS_INT_POOL_DOUBLES);
   assert_true(sizeof(rths_model) < 2 * mat + sizeof(double) * RTHS_MAX_LOAD_SAMPLES + mat / 2);
-  /* staging scratch: the mass is its only n x n matrix; the description's K_lin, C,
-   * samples are the standby model's arrays and the configuration-time matrices views
-   * into the standby slot (4 pointers) */
+  /* staging scratch: no n x n matrix; the description's M, K_lin, C, samples are the
+   * standby slot's arrays and the configuration-time matrices views into the standby
+   * slot (4 pointers) */
   assert_int_equal(sizeof(rths_model_mats), 4 * sizeof(double *));
   assert_int_equal(sizeof(rths_model_mats_store), 4 * mat);
-  assert_true(sizeof(rths_exec_stage_scratch) < mat + mat / 4);
+  assert_true(sizeof(rths_exec_stage_scratch) < mat / 4);
   /* the ring: its arena and a few cache lines of indices */
   assert_true(sizeof(rths_telem_ring) < RTHS_TELEM_ARENA + 1024);
 }
@@ -116,10 +116,12 @@ static void test_kind_needs(void **st) {
   }
 }
 
-/* the description's K_lin / samples and the configuration-time matrices are written in
- * the standby slot only: a staging rejected late (the integrator refuses NEWMARK_MOD at
- * the capacity, after the model was prepared in the standby) and one rejected early
- * (framing) leave the active configuration byte-identical, and it still runs */
+/* the description's M / K_lin / samples and the configuration-time matrices are written
+ * in the standby slot only: a staging rejected late (the integrator refuses NEWMARK_MOD
+ * at 210 DOF -- 5 pool matrices -- after the model was prepared in the standby), one
+ * refused before decoding (NEWMARK_MOD at the capacity: M, K_init, K_IP, C_IP do not fit
+ * the pool) and one rejected early (framing) leave the active configuration
+ * byte-identical */
 static void test_staging_writes_only_the_standby(void **st) {
   (void)st;
   assert_ok(rths_exec_init(&X));
@@ -129,14 +131,20 @@ static void test_staging_writes_only_the_standby(void **st) {
   const uint32_t a = atomic_load(&X.active);
   static rths_exec_slot before;
   memcpy(&before, &X.slot[a], sizeof before);
-  if (RTHS_INT_POOL_MATS < 6) {
-    const uint32_t l2 = chain(g_blob[1], RTHS_MAX_DOF, 4);
+#if RTHS_MAX_DOF == 256 && RTHS_INT_POOL_MATS == 3
+  {
+    uint32_t l2 = chain(g_blob[1], 210, 4);
     assert_int_equal(rths_exec_stage_blob(&X, g_blob[1], l2), RTHS_E_CAPACITY);
     assert_memory_equal(&before, &X.slot[a], sizeof before);
-    /* the standby holds that model's K_lin now, and is not valid */
+    /* the standby holds that model now, and is not valid */
     assert_int_equal(X.slot[1u - a].valid, 0);
-    assert_int_equal(X.slot[1u - a].model.n, RTHS_MAX_DOF);
+    assert_int_equal(X.slot[1u - a].model.n, 210);
+    l2 = chain(g_blob[1], RTHS_MAX_DOF, 4);
+    assert_int_equal(rths_exec_stage_blob(&X, g_blob[1], l2), RTHS_E_CAPACITY);
+    assert_non_null(strstr(rths_exec_stage_why(&X), "K_init"));
+    assert_memory_equal(&before, &X.slot[a], sizeof before);
   }
+#endif
   g_blob[1][40] ^= 0x5a; /* a corrupted blob */
   assert_true(rths_exec_stage_blob(&X, g_blob[1], 64) != RTHS_OK);
   assert_memory_equal(&before, &X.slot[a], sizeof before);

@@ -290,6 +290,24 @@ static void test_restoring_tangent_actuators(void **st) {
   assert_close(MX.K_IP[1 + 2 * 3], -110.0, 1e-12);
   assert_close(MX.C_IP[2 + 2 * 3] - MX.C[2 + 2 * 3], 3.0, 1e-12);
   assert_close(MX.C_IP[1 + 2 * 3] - MX.C[1 + 2 * 3], -3.0, 1e-12);
+  /* K_init not kept (mx->K_init = NULL, as exec stages every kind but NEWMARK_MOD):
+   * built in K_IP's storage, the same K_IP, C, C_IP and run state bit for bit; and the
+   * model's own C as mx->C (exec: no copy) gives the same C */
+  {
+    static rths_model_mats_store S2;
+    static rths_model M2;
+    rths_model_mats m2 = rths_model_mats_of(&S2);
+    m2.K_init = NULL;
+    m2.C = M2.C;
+    assert_ok(rths_model_prepare(&M2, &D, &m2));
+    assert_memory_equal(S2.K_IP, MX.K_IP, sizeof(double) * 9);
+    assert_memory_equal(M2.C, MX.C, sizeof(double) * 9);
+    assert_memory_equal(S2.C_IP, MX.C_IP, sizeof(double) * 9);
+    assert_memory_equal(M2.omega, M1.omega, sizeof(double) * 3);
+    assert_memory_equal(M2.K_lin, M1.K_lin, sizeof(double) * 9);
+    m2.K_IP = NULL; /* K_IP is always needed (the modes) */
+    assert_int_equal(rths_model_prepare(&M2, &D, &m2), RTHS_E_NULL);
+  }
   const double u[3] = {0.01, -0.02, 0.05}, v[3] = {0.1, 0.2, 0.3};
   double R[3];
   assert_ok(rths_model_restoring(&M1, u, v, 0.01, R));

@@ -190,10 +190,10 @@ RTHS_MUST_CHECK rths_status rths_int_params_of(const rths_int_config *cfg,
  * matrices at this n do not fit in the pool: RTHS_INT_POOL_MATS),
  * RTHS_E_NONFINITE, RTHS_E_INT_SINGULAR.  On failure *it is unchanged (an earlier
  * preparation stays usable).  Success discards any previous state (phase PREPARED).
- * The inputs K_ip, C_ip and cfg->K_e0 may lie in it->pool (exec staging keeps the
- * model's configuration-time matrices there): they are read completely before the pool
- * is written (it is built in the file-static scratch and copied last); then, of course,
- * a failure leaves the pool holding them.  M and C must not lie in it->pool. */
+ * The inputs M, K_ip, C_ip and cfg->K_e0 may lie in it->pool (exec staging keeps the
+ * model's mass and configuration-time matrices there): they are read completely before
+ * the pool is written (it is built in the file-static scratch and copied last); then, of
+ * course, a failure leaves the pool holding them.  C must not lie in it->pool. */
 RTHS_MUST_CHECK rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg,
                                             uint32_t n, const double *M, const double *C,
                                             const double *K_ip, const double *C_ip);

@@ -100,8 +100,9 @@
  * RTHS_MAX_DOF = 256: 6 matrices n <= 178, 5: n <= 196, 4: n <= 219); beyond it
  * rths_int_prepare refuses it with RTHS_E_CAPACITY and staging names this limit (key
  * integrator.kind).  6 holds every kind at RTHS_MAX_DOF (+1.5 MiB per slot at 256 DOF).
- * Staging also borrows the standby slot's pool for the model's configuration-time
- * matrices K_init, K_IP, C_IP (3 n x n, exec_stage.c): keep it >= 3. */
+ * Staging also borrows the standby slot's pool for the model's mass and configuration-
+ * time matrices M, K_IP, C_IP (3 n x n; NEWMARK_MOD also K_init: 4 n x n, so n <= 221
+ * at 3; exec_stage.c): keep it >= 3. */
 #ifndef RTHS_INT_POOL_MATS
 #define RTHS_INT_POOL_MATS 3
 #endif

@@ -69,13 +69,14 @@ typedef struct {
                          finite, != 0; default 1 */
 } rths_exp_dof;
 
-/* A description's three large arrays are bound storage (rths_model_desc_bind), not part
+/* A description's four large arrays are bound storage (rths_model_desc_bind), not part
  * of the description: a tool or test binds an rths_model_desc_store; exec staging binds
  * the standby slot's own run-state arrays (rths_model.K_lin, .C, .samples), so the
- * decoded matrices and samples are written once, where the model keeps them. */
+ * decoded matrices and samples are written once, where the model keeps them, and the
+ * mass into the standby slot's integrator pool (until the integrator is built). */
 typedef struct {
   uint32_t n;                               /* DOFs, 1..RTHS_MAX_DOF */
-  double M[RTHS_MAX_DOF * RTHS_MAX_DOF];    /* mass, kg: SPD */
+  double *M;                                /* mass, kg: SPD (bound: RTHS_MAX_DOF^2 doubles) */
   double *K_lin;                            /* linear stiffness, N/m: symmetric, may be 0
                                                (bound: RTHS_MAX_DOF^2 doubles) */
   uint32_t damping;                         /* rths_damping_kind */
@@ -102,16 +103,19 @@ typedef struct {
 
 /* Storage for a description's K_lin, C and samples (tools, tests). */
 typedef struct {
+  double M[RTHS_MAX_DOF * RTHS_MAX_DOF];
   double K_lin[RTHS_MAX_DOF * RTHS_MAX_DOF];
   double C[RTHS_MAX_DOF * RTHS_MAX_DOF];
   double samples[RTHS_MAX_LOAD_SAMPLES];
 } rths_model_desc_store;
 
-/* Binds the description's arrays (capacity-sized: RTHS_MAX_DOF^2, RTHS_MAX_DOF^2,
- * RTHS_MAX_LOAD_SAMPLES doubles).  They may be the arrays of the model being prepared
- * (K_lin = m->K_lin, C = m->C, samples = m->samples: exec staging into a standby slot);
- * then a rejected prepare leaves those arrays of m holding the description. */
-void rths_model_desc_bind(rths_model_desc *d, double *K_lin, double *C, double *samples);
+/* Binds the description's arrays (capacity-sized: RTHS_MAX_DOF^2 for M, K_lin and C,
+ * RTHS_MAX_LOAD_SAMPLES doubles; M need only hold n^2 when the caller binds it before
+ * rths_model_desc_init_n).  K_lin, C and samples may be the arrays of the model being
+ * prepared (m->K_lin, m->C, m->samples: exec staging into a standby slot); then a
+ * rejected prepare leaves those arrays of m holding the description. */
+void rths_model_desc_bind(rths_model_desc *d, double *M, double *K_lin, double *C,
+                          double *samples);
 void rths_model_desc_bind_store(rths_model_desc *d, rths_model_desc_store *st);
 
 /* The configuration-time matrices of a prepared model: what the integrator is built
@@ -119,12 +123,13 @@ void rths_model_desc_bind_store(rths_model_desc *d, rths_model_desc_store *st);
  * rths_model (the run state) and given as views on the caller's storage: n x n
  * column-major, leading dimension n (n^2 doubles each, four distinct arrays, none the
  * description's); the mass is the description's d->M.  exec staging points C at the
- * standby model's own m->C and K_init, K_IP, C_IP into the standby slot's integrator
- * pool (3 n^2 doubles, consumed by rths_int_prepare before it writes the pool). */
+ * standby model's own m->C and M, K_IP, C_IP (and K_init for NEWMARK_MOD) into the
+ * standby slot's integrator pool (consumed by rths_int_prepare before it writes it). */
 typedef struct {
   double *C;      /* EOM damping (none / Rayleigh / given), N s/m; built here, then
                      copied to rths_model.C (no copy when it is m->C) */
-  double *K_init; /* K_lin + element initial tangents, N/m */
+  double *K_init; /* K_lin + element initial tangents, N/m; NULL: not kept (built in
+                     K_IP's storage, then the estimates added: the same K_IP) */
   double *K_IP;   /* K_init + sum k_est w w^T (modes, Rayleigh), N/m */
   double *C_IP;   /* C + element initial damping + sum c_est w w^T, N s/m */
 } rths_model_mats;

@@ -9,10 +9,11 @@
  * Memory: the scratch of staging (the decoded records, the model description without
  * its large arrays) lives in the context, one for both slots: staging is reentrant per
  * context.  Everything else is written where it stays or into the slot being staged:
- * the description's K_lin, C and samples are the standby model's own arrays, and the
- * configuration-time matrices the integrator is built from (rths_model_mats) are views
- * on the standby slot (its model's C; K_init, K_IP, C_IP in its integrator pool, which
- * rths_int_prepare consumes before it writes it) -- the active slot is never touched,
+ * the description's K_lin, C and samples are the standby model's own arrays, and its
+ * mass and the configuration-time matrices the integrator is built from
+ * (rths_model_mats) are views on the standby slot (its model's C; M, K_IP, C_IP, K_init
+ * in its integrator pool, which rths_int_prepare consumes before it writes it) -- the
+ * active slot is never touched,
  * so a rejected blob leaves it byte-identical (make sizes; docs/architecture.md).  The
  * model's, the integrator's and la's preparation keep file-static work matrices of
  * their own (like la.h): a spin flag serialises staging across contexts, so that
@@ -359,21 +360,29 @@ static rths_status configure_act(rths_exec *x, rths_exec_slot *s, uint32_t k, co
 
 /* ---- integrator and safety --------------------------------------------------------- */
 
-/* The model's configuration-time matrices (rths_model_mats) as views on the standby slot:
- * C is the run state's own m->C (no copy), K_init, K_IP, C_IP are n x n blocks at the
- * start of the slot's integrator pool.  rths_int_prepare reads K_IP / C_IP / K_e0 (and
- * the model's C) completely before it writes the pool (it builds the pool in its own
- * scratch and copies it last): no second set of matrices, in the context or outside. */
+/* The model's mass and configuration-time matrices (rths_model_mats) as views on the
+ * standby slot: C is the run state's own m->C (no copy); M, K_IP, C_IP -- and K_init,
+ * which only NEWMARK_MOD uses -- are n x n blocks at the start of the slot's integrator
+ * pool.  rths_int_prepare reads M / K_IP / C_IP / K_e0 (and the model's C) completely
+ * before it writes the pool (it builds the pool in its own scratch and copies it last):
+ * no second set of matrices, in the context or outside.  0: they fit; else the blocks
+ * needed (NEWMARK_MOD at an n where 4 n x n do not fit in RTHS_INT_POOL_MATS). */
 _Static_assert(RTHS_INT_POOL_DOUBLES >= 3u * (size_t)RTHS_MAX_DOF * RTHS_MAX_DOF,
-               "the integrator pool holds K_init, K_IP, C_IP while a slot is staged");
-static void bind_mats(rths_exec *x, rths_exec_slot *s, uint32_t n) {
+               "the integrator pool holds M, K_IP, C_IP while a slot is staged");
+static uint32_t bind_mats(rths_exec *x, rths_exec_slot *s, const rths_cfg *c) {
+  const uint32_t n = c->model.n;
   const size_t nn = (size_t)n * n;
+  const int k_init = (rths_int_kind)c->integrator.kind == RTHS_INT_NEWMARK_MOD;
+  const uint32_t blocks = k_init ? 4u : 3u;
+  if (n > RTHS_MAX_DOF || blocks * nn > RTHS_INT_POOL_DOUBLES) return blocks;
   double *p = s->integ.pool;
   rths_model_mats *mx = &x->scratch.mats;
+  rths_model_desc_bind(&x->scratch.desc, p, s->model.K_lin, s->model.C, s->model.samples);
   mx->C = s->model.C;
-  mx->K_init = p;
   mx->K_IP = p + nn;
   mx->C_IP = p + 2 * nn;
+  mx->K_init = k_init ? p + 3 * nn : NULL;
+  return 0;
 }
 
 static rths_status prepare_integrator(rths_exec *x, rths_exec_slot *s, const rths_cfg *c) {
@@ -587,9 +596,13 @@ static rths_status stage_locked(rths_exec *x, const uint8_t *blob, uint32_t len)
   } else if (s->has_model) {
     const char *w = NULL;
     /* decoded once, where the run state keeps them: K_lin, C, samples of the standby
-     * model; the configuration-time matrices in the standby slot (see bind_mats) */
-    rths_model_desc_bind(&x->scratch.desc, s->model.K_lin, s->model.C, s->model.samples);
-    bind_mats(x, s, c->model.n);
+     * model; the mass and the configuration-time matrices in the standby slot's
+     * integrator pool (see bind_mats) */
+    if (bind_mats(x, s, c) != 0)
+      return reject(x, "integrator: NEWMARK_MOD needs 4 n x n configuration-time matrices "
+                       "(M, K_init, K_IP, C_IP) in the standby slot's pool at this many DOFs "
+                       "(RTHS_INT_POOL_MATS; docs/architecture.md \"Memory\")",
+                    "integrator.kind", -1, RTHS_E_CAPACITY);
     st = rths_exec_model_desc(c, &x->scratch.desc, &w);
     if (st != RTHS_OK)
       return reject(x, w ? w : "model records", w && w[0] == 'g' ? "ground_motion.file" : "load[].values", -1, st);

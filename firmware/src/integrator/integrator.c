@@ -505,8 +505,8 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
   }
 
   /* ---- accepted: commit into *it --------------------------------------------------
-   * K_ip, C_ip and Ke0 are not read from here on: they may lie in it->pool
-   * (rths/integrator.h; exec staging keeps the model's K_init / K_IP / C_IP there) */
+   * M, K_ip, C_ip and Ke0 are not read once it->pool is written: they may lie in it
+   * (rths/integrator.h; exec staging keeps the model's M / K_init / K_IP / C_IP there) */
   memset(it, 0, offsetof(rths_integrator, pool));
   it->cfg = *cfg;
   it->cfg.K_e0 = NULL;
@@ -538,6 +538,12 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
   it->nm_cv = (p.beta > 0.0) ? -p.gamma / p.beta : 0.0;
   it->nm_ca = (p.beta > 0.0) ? dt * (1.0 - p.gamma / (2.0 * p.beta)) : 0.0;
   if (kind != RTHS_INT_NEWMARK_MOD) it->nm_cdu = 0.0;
+  if (tangent) { /* in the pool being built: M may lie in it->pool (rths/integrator.h) */
+    double *t = P + o_tan;
+    memcpy(t, M, sizeof(double) * nn);            /* tM */
+    mat_copy_or_zero(n, C, t + nn);               /* tC */
+    memcpy(t + 4 * nn + 3 * nq, P + o_Pn, sizeof(double) * 3 * nq); /* tP0 */
+  }
   memcpy(it->pool, P, sizeof(double) * need);
   if (pm) { /* column envelopes of the panels (Pn: full, set_tangent rewrites it) */
     rths_int_env *ev = it->env;
@@ -563,12 +569,6 @@ rths_status rths_int_prepare(rths_integrator *it, const rths_int_config *cfg, ui
   }
   if (g1_diag)
     for (uint32_t i = 0; i < n; ++i) it->g1d[i] = W6[i + (size_t)i * n];
-  if (tangent) {
-    double *t = it->pool + o_tan;
-    memcpy(t, M, sizeof(double) * nn);            /* tM */
-    mat_copy_or_zero(n, C, t + nn);               /* tC */
-    memcpy(t + 4 * nn + 3 * nq, it->pool + o_Pn, sizeof(double) * 3 * nq); /* tP0 */
-  }
   it->phase = RTHS_INT_PH_PREPARED;
   it->magic = RTHS_INT_MAGIC;
   return RTHS_OK;

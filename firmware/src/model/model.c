@@ -14,8 +14,10 @@
  * bound storage (rths_model_desc_bind) */
 static double s_w2[RTHS_MAX_DOF];
 
-void rths_model_desc_bind(rths_model_desc *d, double *K_lin, double *C, double *samples) {
+void rths_model_desc_bind(rths_model_desc *d, double *M, double *K_lin, double *C,
+                          double *samples) {
   if (!d) return;
+  d->M = M;
   d->K_lin = K_lin;
   d->C = C;
   d->samples = samples;
@@ -23,7 +25,7 @@ void rths_model_desc_bind(rths_model_desc *d, double *K_lin, double *C, double *
 
 void rths_model_desc_bind_store(rths_model_desc *d, rths_model_desc_store *st) {
   if (!d || !st) return;
-  rths_model_desc_bind(d, st->K_lin, st->C, st->samples);
+  rths_model_desc_bind(d, st->M, st->K_lin, st->C, st->samples);
 }
 
 rths_model_mats rths_model_mats_of(rths_model_mats_store *st) {
@@ -39,10 +41,11 @@ rths_model_mats rths_model_mats_of(rths_model_mats_store *st) {
 
 void rths_model_desc_init(rths_model_desc *d) {
   if (!d) return;
-  double *K = d->K_lin, *C = d->C, *S = d->samples;
+  double *Ms = d->M, *K = d->K_lin, *C = d->C, *S = d->samples;
   memset(d, 0, sizeof(*d));
-  rths_model_desc_bind(d, K, C, S);
+  rths_model_desc_bind(d, Ms, K, C, S);
   const size_t cap = (size_t)RTHS_MAX_DOF * RTHS_MAX_DOF;
+  if (Ms) memset(Ms, 0, sizeof(double) * cap);
   if (K) memset(K, 0, sizeof(double) * cap);
   if (C) memset(C, 0, sizeof(double) * cap);
   if (S) memset(S, 0, sizeof(double) * RTHS_MAX_LOAD_SAMPLES);
@@ -60,9 +63,9 @@ void rths_model_desc_init_n(rths_model_desc *d, uint32_t n) {
     rths_model_desc_init(d);
     return;
   }
-  memset(d, 0, offsetof(rths_model_desc, M));
+  d->n = 0; /* the header before the bound arrays */
   const size_t nn = (size_t)n * n;
-  memset(d->M, 0, sizeof(double) * nn);
+  if (d->M) memset(d->M, 0, sizeof(double) * nn);
   if (d->K_lin) memset(d->K_lin, 0, sizeof(double) * nn);
   if (d->C) memset(d->C, 0, sizeof(double) * nn);
   memset(d->iota, 0, sizeof(double) * n);
@@ -81,7 +84,7 @@ void rths_model_desc_init_n(rths_model_desc *d, uint32_t n) {
 }
 
 void rths_model_desc_set_diag_mass(rths_model_desc *d, uint32_t n, const double *mass) {
-  if (!d || !mass || n > RTHS_MAX_DOF) return;
+  if (!d || !d->M || !mass || n > RTHS_MAX_DOF) return;
   memset(d->M, 0, sizeof(double) * (size_t)n * n);
   for (uint32_t i = 0; i < n; ++i) d->M[i + (size_t)i * n] = mass[i];
 }
@@ -224,25 +227,28 @@ static rths_status validate(const rths_model_desc *d) {
 
 rths_status rths_model_prepare(rths_model *m, const rths_model_desc *d, rths_model_mats *mx) {
   if (!m || !d || !mx) return RTHS_E_NULL;
-  if (!d->K_lin || !d->C || !d->samples || !mx->C || !mx->K_init || !mx->K_IP || !mx->C_IP)
+  if (!d->M || !d->K_lin || !d->C || !d->samples || !mx->C || !mx->K_IP || !mx->C_IP)
     return RTHS_E_NULL;
   rths_status s = validate(d);
   if (s != RTHS_OK) return s;
   const uint32_t n = d->n;
   const size_t nn = (size_t)n * n;
-  double *s_Kinit = mx->K_init, *s_KIP = mx->K_IP, *s_C = mx->C, *s_CIP = mx->C_IP;
+  /* K_init not kept (mx->K_init NULL): built in K_IP's storage, the same K_IP after */
+  double *s_Kinit = mx->K_init ? mx->K_init : mx->K_IP, *s_KIP = mx->K_IP, *s_C = mx->C,
+         *s_CIP = mx->C_IP;
 
   /* K_init = K_lin + element initial tangents; K_IP = K_init + sum k_est w w^T */
   memcpy(s_Kinit, d->K_lin, sizeof(double) * nn);
   for (uint32_t k = 0; k < d->n_elem; ++k)
     add_ww(s_Kinit, n, d->elem[k].dof_i, d->elem[k].dof_j,
            rths_elem_initial_stiffness(&d->elem[k]));
-  memcpy(s_KIP, s_Kinit, sizeof(double) * nn);
+  const int kinit_finite = finite_n(s_Kinit, nn);
+  if (s_KIP != s_Kinit) memcpy(s_KIP, s_Kinit, sizeof(double) * nn);
   for (uint32_t k = 0; k < d->n_act; ++k)
     add_ww(s_KIP, n, d->act[k].dof_i, d->act[k].dof_j, d->act[k].k_est);
 
   /* finite inputs can still overflow (k_est or element stiffness near DBL_MAX) */
-  if (!finite_n(s_Kinit, nn) || !finite_n(s_KIP, nn)) return RTHS_E_NONFINITE;
+  if (!kinit_finite || !finite_n(s_KIP, nn)) return RTHS_E_NONFINITE;
 
   /* modes of (K_IP, M) */
   s = rths_la_gen_eig(n, s_KIP, d->M, s_w2, 0);
