@@ -164,6 +164,7 @@ sizes: $(BUILD)/tools/sizes
 	@$(BUILD)/tools/sizes
 	@echo "static data of the core library by object (bss over 64 KiB; la: Eigen's fixed-capacity solvers):"
 	@size $(CORE_LIB) | awk 'NR > 1 && $$3 > 65536 {printf "  %-40s %12d B %9.3f MiB\n", $$6, $$3, $$3 / 1048576}'
+	@size $(CORE_LIB) | awk 'NR > 1 {t += $$3} END {printf "  %-40s %12d B %9.3f MiB (a process adds its context: rths-target one static rths_exec)\n", "total static data of the core library", t, t / 1048576}'
 
 $(BUILD)/tools/sizes: firmware/target/sizes.c $(CORE_LIB)
 	@mkdir -p $(@D)
