@@ -243,7 +243,11 @@ int main(void) {
       const rths_status pf = rths_int_prepare(&g_f, &cfg, n, M, C, K, C);
       if (pf == RTHS_E_CAPACITY) { /* memory by need: the pool's budget (limits.h) */
         uint32_t m = n;
-        while (m > 1 && rths_int_prepare(&g_f, &cfg, m, M, C, K, C) == RTHS_E_CAPACITY) --m;
+        rths_status pm;
+        do { /* the same model at fewer DOFs */
+          shear(--m);
+          pm = rths_int_prepare(&g_f, &cfg, m, M, C, K, C);
+        } while (m > 1 && pm == RTHS_E_CAPACITY);
         printf("| %s | %u | refused: needs more than RTHS_INT_POOL_MATS = %d matrices at this n "
                "(fits up to n = %u) | | | | | | | | |\n",
                kind_name(kinds[q]), n, RTHS_INT_POOL_MATS, m);
