@@ -216,6 +216,15 @@ typedef struct {
   double scale;
 } rths_fe_act_prep;
 
+/* A looped zeroLength element with one Steel01 direction, compact for the per-step loop
+ * (fe_model.c): its deformation row, equations and material. */
+typedef struct {
+  double r[6];       /* row tz[0] of the deformation-displacement map */
+  int32_t eq[6];     /* equations of the element DOFs, -1 fixed */
+  uint32_t mat;      /* material (index in mats[]) */
+  uint32_t fast;     /* 1: this looped element takes the compact path */
+} rths_fe_hinge;
+
 typedef struct {
   uint32_t prepared;
   uint32_t n_nodes, n_eq, n_elems, n_nl, n_rayleigh_nl;
@@ -237,6 +246,8 @@ typedef struct {
   uint8_t el_linear[RTHS_FE_MAX_ELEMS];
   uint32_t nl[RTHS_FE_MAX_ELEMS];     /* indices of the nonlinear elements */
   uint32_t nl_pos[RTHS_FE_MAX_ELEMS]; /* element -> position in nl (UINT32_MAX: linear) */
+  uint32_t n_fast;                    /* looped elements on the compact hinge path */
+  rths_fe_hinge hinge[RTHS_FE_MAX_ELEMS]; /* by nl position (fast = 0: general path) */
   uint32_t cur;                       /* bank of the committed states (0 / 1) */
   rths_fe_elem_state st[2][RTHS_FE_MAX_ELEMS]; /* by nl position */
   double fe[2][RTHS_FE_MAX_ELEMS][6];          /* element force of the state, by nl position */
@@ -301,6 +312,13 @@ rths_la_csr rths_fe_K_lin(const rths_fe_model *m, int rayleigh);
 RTHS_MUST_CHECK rths_status rths_fe_internal_force(rths_fe_model *m, const double *u,
                                                   const double *v, double dt, int rayleigh,
                                                   double *Q);
+
+/* v^T C v (W) with the Rayleigh C = alphaM M + betaK K0 of the Rayleigh elements (the
+ * matrix rths_fe_C builds, here from the per-step parts): the power the model's viscous
+ * damping dissipates at velocity v (m/s, n_eq entries).  One read of the per-step
+ * Rayleigh stiffness parts, nothing written; element dashpots are not counted (the
+ * stability indicator's E_diss, conservative).  0 for NULL or an unprepared model. */
+double rths_fe_damping_power(const rths_fe_model *m, const double *v);
 
 /* Accept the last internal_force: committed = trial (bank swap, O(1)). */
 void rths_fe_commit(rths_fe_model *m);
