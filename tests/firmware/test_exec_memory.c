@@ -29,12 +29,12 @@ static void test_budget(void **st) {
                 sizeof(rths_exec), sizeof(rths_exec) / 1048576.0, sizeof(rths_exec_slot),
                 sizeof(rths_telem_ring), sizeof(rths_exec_stage_scratch), rths_int_scratch_bytes());
   const size_t mat = sizeof(double) * RTHS_MAX_DOF * RTHS_MAX_DOF;
-#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_RING == 8192 && \
-    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512 && RTHS_INT_POOL_MATS == 6
-  /* per slot: 5 model matrices (M, K_init, K_IP, C_IP; the C copy of the context) and the
-   * full-size K_T less; the context gains one shared scratch of 7 matrices + samples */
-  assert_true(sizeof(rths_exec_slot) + 5 * mat - mat / 64 <= BEFORE_SLOT_BYTES);
-  assert_true(sizeof(rths_exec) < BEFORE_EXEC_BYTES - 3 * mat);
+#if RTHS_MAX_DOF == 256 && RTHS_MAX_ACT == 8 && RTHS_TELEM_ARENA == 1048576 && \
+    RTHS_MAX_LOAD_SAMPLES == 131072 && RTHS_MAX_ELEM == 512 && RTHS_INT_POOL_MATS == 3
+  /* issue 17 item 4: at least halved at the default capacities */
+  assert_true(sizeof(rths_exec) <= BEFORE_EXEC_BYTES / 2);
+  /* per slot: the pool at 3 matrices (was 6), no configuration-time matrix */
+  assert_true(sizeof(rths_exec_slot) + 3 * mat <= BEFORE_SLOT_BYTES - 3 * mat / 2);
 #endif
   /* the slot's run state: the integrator's pool, the model's K_lin and C (the stability
    * indicator), the NEWMARK_MOD tangent at its own capacity; no configuration-time
@@ -43,7 +43,14 @@ static void test_budget(void **st) {
                    sizeof(double) * RTHS_INT_TANGENT_MAX_DOF * RTHS_INT_TANGENT_MAX_DOF);
   assert_int_equal(sizeof(((rths_integrator *)0)->pool), sizeof(double) * RTHS_INT_POOL_DOUBLES);
   assert_true(sizeof(rths_model) < 2 * mat + sizeof(double) * RTHS_MAX_LOAD_SAMPLES + mat / 2);
-  assert_int_equal(sizeof(rths_model_mats), 4 * mat);
+  /* staging scratch: no n x n matrix; the description's M, K_lin, C, samples are the
+   * standby slot's arrays and the configuration-time matrices views into the standby
+   * slot (4 pointers) */
+  assert_int_equal(sizeof(rths_model_mats), 4 * sizeof(double *));
+  assert_int_equal(sizeof(rths_model_mats_store), 4 * mat);
+  assert_true(sizeof(rths_exec_stage_scratch) < mat / 4);
+  /* the ring: its arena and a few cache lines of indices */
+  assert_true(sizeof(rths_telem_ring) < RTHS_TELEM_ARENA + 1024);
 }
 
 static uint32_t chain(uint8_t *buf, uint32_t n, uint32_t kind) {
@@ -69,24 +76,85 @@ static rths_status load(rths_exec *x) {
   return r;
 }
 
-/* every kind fits at the capacity, each laying out only what it needs: with the lumped
- * mass of these chains at most 3 padded matrices (CR: alpha1, G2, G1 = M^-1 C, M^-1;
- * KR / MKR: alpha1, C, G1; explicit: G2, G1), NEWMARK_MOD at most 6 (Pn, T, M^-1 C) */
+/* each kind lays out only what it needs: with the lumped mass of these chains at most 3
+ * padded matrices (CR: alpha1, G2, G1 = M^-1 C, M^-1; KR / MKR: alpha1, C, G1; explicit:
+ * G2, G1), so CR / KR / MKR / explicit fit at the capacity in a pool of
+ * RTHS_INT_POOL_MATS = 3; NEWMARK_MOD needs up to 6 (Pn, T, M^-1 C): at the capacity it
+ * is refused by name (RTHS_E_CAPACITY, integrator.kind) with the active configuration
+ * byte-identical, and it runs at the n its need fits (limits.h: 178 for 6 matrices) */
 static void test_kind_needs(void **st) {
   (void)st;
   assert_ok(rths_exec_init(&X));
   const size_t mat = (size_t)RTHS_INT_PAD(RTHS_MAX_DOF) * RTHS_MAX_DOF;
   for (uint32_t kind = 1; kind <= 5; ++kind) {
+    const int big = kind == 4 && RTHS_INT_POOL_MATS < 6;
     const uint32_t len = chain(g_blob[kind & 1], RTHS_MAX_DOF, kind);
-    assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], len));
+    if (big) {
+      const uint32_t a = atomic_load(&X.active);
+      static rths_exec_slot before;
+      memcpy(&before, &X.slot[a], sizeof before);
+      assert_int_equal(rths_exec_stage_blob(&X, g_blob[kind & 1], len), RTHS_E_CAPACITY);
+      int32_t idx = 0;
+      assert_string_equal(rths_exec_stage_key(&X, &idx), "integrator.kind");
+      assert_non_null(strstr(rths_exec_stage_why(&X), "RTHS_INT_POOL_MATS"));
+      assert_memory_equal(&before, &X.slot[a], sizeof before);
+      uint32_t n = RTHS_MAX_DOF;
+      while (6u * RTHS_INT_PAD(n) * n > RTHS_INT_POOL_DOUBLES) --n;
+      const uint32_t l2 = chain(g_blob[kind & 1], n, kind);
+      assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], l2));
+      print_message("kind %u refused at %u DOF, staged at %u\n", kind, RTHS_MAX_DOF, n);
+    } else {
+      assert_ok(rths_exec_stage_blob(&X, g_blob[kind & 1], len));
+    }
     assert_ok(load(&X));
     const rths_exec_slot *s = &X.slot[atomic_load(&X.active)];
     const size_t used = rths_int_pool_used(&s->integ);
     print_message("kind %u at %u DOF: %zu doubles of the pool (%.2f matrices)\n", kind,
-                  RTHS_MAX_DOF, used, (double)used / (double)mat);
+                  s->model.n, used, (double)used / (double)mat);
     assert_true(used > 0);
     assert_true(used <= (kind == 4 ? 6 : 3) * mat);
   }
+}
+
+/* the description's M / K_lin / samples and the configuration-time matrices are written
+ * in the standby slot only: a staging rejected late (the integrator refuses NEWMARK_MOD
+ * at 210 DOF -- 5 pool matrices -- after the model was prepared in the standby), one
+ * refused before decoding (NEWMARK_MOD at the capacity: M, K_init, K_IP, C_IP do not fit
+ * the pool) and one rejected early (framing) leave the active configuration
+ * byte-identical */
+static void test_staging_writes_only_the_standby(void **st) {
+  (void)st;
+  assert_ok(rths_exec_init(&X));
+  const uint32_t len = chain(g_blob[0], 64, 3);
+  assert_ok(rths_exec_stage_blob(&X, g_blob[0], len));
+  assert_ok(load(&X));
+  const uint32_t a = atomic_load(&X.active);
+  static rths_exec_slot before;
+  memcpy(&before, &X.slot[a], sizeof before);
+#if RTHS_MAX_DOF == 256 && RTHS_INT_POOL_MATS == 3
+  {
+    uint32_t l2 = chain(g_blob[1], 210, 4);
+    assert_int_equal(rths_exec_stage_blob(&X, g_blob[1], l2), RTHS_E_CAPACITY);
+    assert_memory_equal(&before, &X.slot[a], sizeof before);
+    /* the standby holds that model now, and is not valid */
+    assert_int_equal(X.slot[1u - a].valid, 0);
+    assert_int_equal(X.slot[1u - a].model.n, 210);
+    l2 = chain(g_blob[1], RTHS_MAX_DOF, 4);
+    assert_int_equal(rths_exec_stage_blob(&X, g_blob[1], l2), RTHS_E_CAPACITY);
+    assert_non_null(strstr(rths_exec_stage_why(&X), "K_init"));
+    assert_memory_equal(&before, &X.slot[a], sizeof before);
+  }
+#endif
+  g_blob[1][40] ^= 0x5a; /* a corrupted blob */
+  assert_true(rths_exec_stage_blob(&X, g_blob[1], 64) != RTHS_OK);
+  assert_memory_equal(&before, &X.slot[a], sizeof before);
+  /* the standby's model matrices came from the blob: same K_lin as a separate prepare */
+  assert_ok(rths_exec_stage_blob(&X, g_blob[0], len));
+  const rths_exec_slot *sb = &X.slot[1u - atomic_load(&X.active)];
+  assert_memory_equal(sb->model.K_lin, before.model.K_lin, sizeof(double) * 64 * 64);
+  assert_memory_equal(sb->model.C, before.model.C, sizeof(double) * 64 * 64);
+  assert_memory_equal(sb->integ.pool, before.integ.pool,
+                      sizeof(double) * rths_int_pool_used(&before.integ));
 }
 
 /* one thread stages into each of two contexts, alternating two configurations, while the
@@ -175,6 +243,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_budget),
       cmocka_unit_test(test_kind_needs),
+      cmocka_unit_test(test_staging_writes_only_the_standby),
       cmocka_unit_test(test_threads),
       cmocka_unit_test(test_zeroed),
   };
