@@ -89,15 +89,22 @@
 #endif
 
 /* @@ RTHS_INT_POOL_MATS: capacity of the integrator's per-step matrices, in padded n x n
- * matrices at RTHS_MAX_DOF (one pool per integrator context: per configuration slot).
+ * matrices at RTHS_MAX_DOF (one pool per integrator context: per configuration slot): a
+ * budget of RTHS_INT_POOL_MATS * RTHS_INT_PAD(RTHS_MAX_DOF) * RTHS_MAX_DOF doubles.
  * Each kind lays out only what it needs at its n (rths_int_pool_used; the rest of the
  * pool is never written, so never resident on a zero-page context): CR, KR-alpha,
- * MKR-alpha and explicit Newmark with a lumped mass at most 3, a consistent mass up to 6
- * (KR / MKR) or 4 (explicit), the modified Newmark (NEWMARK_MOD) up to 6.  6 holds every
- * kind up to RTHS_MAX_DOF; lower it only for a build that never runs the larger kinds at
- * full size (rths_int_prepare refuses what does not fit with RTHS_E_CAPACITY). */
+ * MKR-alpha and explicit Newmark with a lumped mass at most 3 matrices, a consistent
+ * mass up to 6 (KR / MKR) or 4 (explicit), the modified Newmark (NEWMARK_MOD) up to 6.
+ * 3 (issue 17 item 4, memory by need) holds every lumped-mass CR / KR / MKR / explicit
+ * kind up to RTHS_MAX_DOF; a kind that needs more fits up to a smaller n (at
+ * RTHS_MAX_DOF = 256: 6 matrices n <= 178, 5: n <= 196, 4: n <= 219); beyond it
+ * rths_int_prepare refuses it with RTHS_E_CAPACITY and staging names this limit (key
+ * integrator.kind).  6 holds every kind at RTHS_MAX_DOF (+1.5 MiB per slot at 256 DOF).
+ * Staging also borrows the standby slot's pool for the model's mass and configuration-
+ * time matrices M, K_IP, C_IP (3 n x n; NEWMARK_MOD also K_init: 4 n x n, so n <= 221
+ * at 3; exec_stage.c): keep it >= 3. */
 #ifndef RTHS_INT_POOL_MATS
-#define RTHS_INT_POOL_MATS 6
+#define RTHS_INT_POOL_MATS 3
 #endif
 
 /* @@ RTHS_MAX_ATS_WINDOW: samples in the ATS least-squares window (q = t_l f_s;
@@ -112,11 +119,18 @@
 #define RTHS_MAX_FILTER_ORDER 8
 #endif
 
-/* @@ RTHS_TELEM_RING: telemetry samples buffered between the tick and the
- * communication thread (power of two).  8192 = 2 s at 4096 Hz (a sample holds the
- * whole channel table, RTHS_TELEM_CHANNELS doubles: about 550 B at RTHS_MAX_ACT = 8). */
-#ifndef RTHS_TELEM_RING
-#define RTHS_TELEM_RING 8192
+/* @@ RTHS_TELEM_ARENA: bytes of the telemetry ring between the tick and the
+ * communication thread (power of two, >= 4096).  The ring stores by need: each sample
+ * holds only the channels its configuration publishes (rths/telem_select.h) plus 16 B
+ * (header, sequence number), so its capacity in samples is the arena over the sample's
+ * width.  1 MiB at 4096 Hz: the whole table (RTHS_TELEM_CHANNELS = 82 channels at
+ * RTHS_MAX_ACT = 8, 672 B: before any configuration) 1560 samples = 0.38 s; a typical
+ * subset of 24 channels (208 B) 5041 samples = 1.23 s; 12 channels (an actuator-only
+ * configuration, 112 B) 9362 samples = 2.3 s.  The comm thread drains it every 5 ms
+ * (docs/target-pc.md); a sample that does not fit is dropped and counted
+ * (status.telem_dropped). */
+#ifndef RTHS_TELEM_ARENA
+#define RTHS_TELEM_ARENA 1048576
 #endif
 
 
@@ -300,8 +314,8 @@
 #define RTHS_SP_MAX_FACTOR 1048576
 #endif
 
-#if (RTHS_TELEM_RING & (RTHS_TELEM_RING - 1)) != 0
-#error "RTHS_TELEM_RING must be a power of two"
+#if (RTHS_TELEM_ARENA & (RTHS_TELEM_ARENA - 1)) != 0 || RTHS_TELEM_ARENA < 4096
+#error "RTHS_TELEM_ARENA must be a power of two >= 4096"
 #endif
 
 #endif /* RTHS_LIMITS_H */
