@@ -148,6 +148,44 @@ def test_local_cluster_equals_one_by_one(local20):
     assert (d / "out" / "results.parquet").exists() and (d / "out" / "rms_vs_delay.png").exists()
 
 
+def test_table_schema_and_manifest(local20):
+    """The table built from the workers' columns has the sweep's schema (axis columns,
+    FIGURES, metadata) and equals what a row-by-row build gives; sweep.json is JSON with
+    every case (id, index, params, ops) in order."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    sw, r, serial, d = local20
+    def eq(a, b):               # schema with metadata, then every value (NaN = NaN)
+        assert a.schema.equals(b.schema, check_metadata=True) and a.num_rows == b.num_rows
+        for x, y in zip(a.to_pylist(), b.to_pylist()):
+            same(x, y)
+    assert r.table.schema.equals(S.schema(sw), check_metadata=True)
+    eq(pq.read_table(d / "out" / "results.parquet"), r.table)
+    eq(S.read_results(d / "out"), r.table)
+    eq(pa.Table.from_pylist(r.table.to_pylist(), schema=S.schema(sw)), r.table)
+    m = json.loads((d / "out" / "sweep.json").read_text())
+    assert m["base_sha"] == sw.base_sha and [a["name"] for a in m["axes"]] == ["period", "delay"]
+    assert [c["id"] for c in m["cases"]] == [c.id for c in sw.cases]
+    assert m["cases"][7] == json.loads(json.dumps({"id": sw.cases[7].id, "index": 7, "params": sw.cases[7].params,
+                                                   "ops": sw.cases[7].ops}, default=str))
+
+
+def test_local_cluster_workers_one_thread_no_blas_pools():
+    """`rths sweep` without --scheduler: worker processes of one thread, OpenBLAS / OpenMP /
+    MKL pools of 1, Dask's stack-sampling profiler off (rths.sweep.execute.local_cluster)."""
+    from distributed import Client
+    with S.local_cluster(2) as cluster, Client(cluster) as c:
+        info = c.scheduler_info()["workers"]
+        assert len(info) == 2 and all(w["nthreads"] == 1 for w in info.values())
+        env = c.run(lambda: {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                                                             "MKL_NUM_THREADS")})
+        assert all(v == {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+                   for v in env.values())
+        prof = c.run(lambda: __import__("dask").config.get("distributed.worker.profile.enabled"))
+        assert set(prof.values()) == {False}
+        assert len(set(c.run(os.getpid).values())) == 2 and os.getpid() not in c.run(os.getpid).values()
+
+
 def test_key_figures_follow_delay_theory(local20):
     _, r, _, _ = local20
     t = r.table.to_pydict()
@@ -183,6 +221,34 @@ def test_resume_recomputes_nothing(local20, cluster, tmp_path):
                      trace_dir=str(tmp_path))
     assert r3.n_run == len(lost) and {t[1] for t in trace(tmp_path) if t[0] == "start"} == lost
     assert len(r3.table) == 20
+
+
+def test_restart_discards_the_earlier_results(local20, cluster, tmp_path):
+    """restart=True (--restart): every case runs again, no part of the earlier run is
+    read back, and the discarded parts/ (renamed aside, deleted in the background) are
+    gone afterwards; a base-file change is then no error."""
+    import shutil
+    sw, r, _, d = local20
+    out = tmp_path / "out"
+    shutil.copytree(sw.out, out)
+    old_parts = {p.name for p in (out / "parts").glob("part-*.parquet")}
+    meta = json.loads((out / "sweep.json").read_text())
+    meta["base_sha"] = "0" * 64                        # as if written from another base file
+    (out / "sweep.json").write_text(json.dumps(meta))
+    with pytest.raises(S.SweepError, match="results of a different base test"):
+        S.run_sweep(S.load_sweep(sw.path, out=out), scheduler=cluster, progress=False, plots=False)
+    r2 = S.run_sweep(S.load_sweep(sw.path, out=out), scheduler=cluster, progress=False, plots=False,
+                     restart=True, trace_dir=str(tmp_path))
+    assert r2.n_run == 20 and r2.n_skipped == 0 and len(r2.table) == 20
+    assert len([t for t in trace(tmp_path) if t[0] == "start"]) == 20
+    assert not old_parts & {p.name for p in (out / "parts").glob("part-*.parquet")}
+    t0 = time.time()
+    while list(out.glob(".discarded-*")) and time.time() - t0 < 10:
+        time.sleep(0.01)
+    assert not list(out.glob(".discarded-*"))
+    same_rows = rows_of(r2.table)
+    for cid, row in rows_of(r.table).items():
+        same(row, same_rows[cid])
 
 
 def test_remote_scheduler_survives_a_killed_worker(cluster, tmp_path):
@@ -378,20 +444,22 @@ def test_driver_killed_keeps_finished_cases(cluster, tmp_path):
     """SIGKILL of the `rths sweep` process mid-sweep: every case it had written survives,
     the rerun computes exactly the others."""
     import pyarrow.parquet as pq
-    p = write_sweep(tmp_path, dur="4 s")
+    # 8 s cases (~20 ms each): the first parts come ~0.1 s before the end (the last tasks
+    # are the small ones, batch_sizes), time enough to kill the driver between the two
+    p = write_sweep(tmp_path, dur="8 s")
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT / "host"), RTHS_GM_DIR=str(GM_DIR))
     drv = subprocess.Popen([sys.executable, "-m", "rths.cli", "sweep", str(p), "--scheduler", cluster,
                             "--quiet", "--no-plots", "--out", str(out)], env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     t0 = time.time()
-    while time.time() - t0 < 60 and drv.poll() is None and len(list(out.glob("parts/part-*.parquet"))) < 4:
-        time.sleep(0.005)
+    while time.time() - t0 < 60 and drv.poll() is None and len(list(out.glob("parts/part-*.parquet"))) < 2:
+        time.sleep(0.002)
     drv.kill()
     drv.wait(10)
     assert not (out / "results.parquet").exists()            # it did not get to the end
     kept = {cid for f in out.glob("parts/part-*.parquet") for cid in pq.read_table(f).column("case_id").to_pylist()}
-    assert 4 <= len(kept) < 20
+    assert 2 <= len(kept) < 20
     r = S.run_sweep(S.load_sweep(p, out=out), scheduler=cluster, progress=False, plots=False,
                     trace_dir=str(tmp_path))
     ran = {t[1] for t in trace(tmp_path) if t[0] == "start"}
@@ -441,6 +509,13 @@ def test_plan_patches_equal_whole_compiles(tmp_path):
         assert blob == whole
         assert (info.duration, info.n_sub, info.monitor) == (desc.duration, desc.n_sub, desc.monitor)
         assert info.actuators[0] == {k: desc.actuators[0][k] for k in ("dof_i", "dof_j", "disp_scale")}
+    # the records a value patches are encoded once per value (period: emu_spec, c_given,
+    # exp_act for 4 values; delay: emu_act for 4, the base's 4 ms patching nothing), reused
+    # by every case above; not shipped to the workers
+    assert sorted({(k[0][0], len(k[1])) for k in pl.frame_cache}) == [
+        ("c_given", 1), ("emu_act", 1), ("emu_spec", 1), ("exp_act", 1)]
+    assert len(pl.frame_cache) == 3 * 4 + 4
+    assert P.cached("shipped", P.pack(pl)).frame_cache == {}
     items = [(c.id, c.axis_ops, c.ops) for c in sw.cases[:3]]
     got = S.run_cases(P.pack(pl), "t", items, sw.base_data, str(sw.base_path))
     for c, fig in zip(sw.cases[:3], got):
@@ -507,5 +582,57 @@ uniform = ["0 ms", "8 ms"]
         assert desc.emulator["actuator"][0]["delay"] == f"{c.params['delay']!r} s"
     pl = S.build_plan(sw, proof=sw.validated)
     assert not pl.full and pl.proven == 5
-    from rths.sweep.execute import BATCH_MAX
-    assert S.batch_size(5, 2) == 1 and S.batch_size(1000, 2) == BATCH_MAX
+
+
+def test_batch_sizes_guided():
+    """Cases per task: decreasing, the cases left / (2 x workers) within [2, 32] (1 when a
+    sweep is too small to give every worker a task of 2), summing to the sweep."""
+    from rths.sweep.execute import BATCH_MAX, BATCH_MIN, batch_sizes
+    assert BATCH_MAX == 32 and BATCH_MIN == 2
+    assert batch_sizes(320, 2) == [32] * 7 + [24, 18, 14, 10, 8, 6, 4, 3, 3, 2, 2, 2]
+    assert batch_sizes(20, 2) == [5, 4, 3, 2, 2, 2, 2]
+    assert batch_sizes(5, 2) == [2, 1, 1, 1] and batch_sizes(3, 4) == [1, 1, 1]
+    for n, w in [(1, 1), (7, 3), (320, 1), (1000, 2), (12345, 64)]:
+        b = batch_sizes(n, w)
+        assert sum(b) == n and b == sorted(b, reverse=True) and max(b) <= BATCH_MAX
+        assert S.batch_size(n, w) == b[0]
+    assert batch_sizes(0, 2) == [] and S.batch_size(0, 2) == 1
+
+
+def test_a_task_keeps_each_case_apart(tmp_path, monkeypatch):
+    """A task's cases in three phases (rths.sweep.execute._run_batch): a case whose
+    preparation fails is ERROR, a blob the SIL refuses (a flipped byte: CRC) is REJECTED,
+    and neither touches its neighbours, whose figures equal the case run alone; with
+    HOLD_BYTES = 0 (figures after every run) the figures are the same."""
+    from rths.sweep import execute as E
+    from rths.sweep import plan as P
+    text = SWEEP20.replace('values = ["0.4 s", "0.6 s", "0.9 s", "1.2 s"]', 'values = ["0.5 s"]') \
+                  .replace('values = ["0 ms", "2 ms", "4 ms", "6 ms", "8 ms"]', 'values = ["0 ms", "3 ms", "6 ms"]')
+    sw = S.load_sweep(write_sweep(tmp_path, text, dur="1 s"), out=tmp_path / "o")
+    pl = sw.plan
+
+    def good(c):
+        return lambda: P.case_config(pl, c.axis_ops)[::-1]
+
+    def corrupt():
+        blob, info = P.case_config(pl, sw.cases[1].axis_ops)
+        return info, blob[:40] + bytes([blob[40] ^ 0xFF]) + blob[41:]
+
+    def broken():
+        raise S.SweepError("case: override x: no such key")
+
+    jobs = [("a", good(sw.cases[0])), ("bad", broken), ("b", good(sw.cases[1])), ("crc", corrupt),
+            ("c", good(sw.cases[2]))]
+    alone = [E._run_batch([j], None)[0] for j in (jobs[0], jobs[2], jobs[4])]
+    for hold in (E.HOLD_BYTES, 0):
+        monkeypatch.setattr(E, "HOLD_BYTES", hold)
+        figs = E._run_batch(jobs, str(tmp_path))
+        assert [f["final_state"] for f in figs] == ["DONE", "ERROR", "DONE", "REJECTED", "DONE"]
+        assert figs[1]["error"] == "SweepError: case: override x: no such key"
+        assert figs[3]["error"].startswith("configuration rejected") and math.isnan(figs[3]["sil_s"])
+        assert math.isnan(figs[1]["sil_s"]) and all(f["case_s"] > 0 for f in figs)
+        for f, g in zip((figs[0], figs[2], figs[4]), alone):
+            same({k: v for k, v in f.items() if k not in VOLATILE}, {k: v for k, v in g.items() if k not in VOLATILE})
+            assert 0 < f["sil_s"] < f["case_s"]
+    starts = [t[1] for t in trace(tmp_path) if t[0] == "start"]
+    assert starts == ["a", "b", "crc", "c"] * 2            # the SIL runs, in order (ERROR never ran)
