@@ -37,7 +37,7 @@ values = ["0.3 s", "0.5 s", "0.8 s", "1.2 s", "2 s"]
 zeta = 0.02
 [[axis]]
 kind = "delay"
-linspace = ["0 ms", "14 ms", 64]
+linspace = ["0 ms", "14 ms", {delays}]
 """
 
 def load():
@@ -68,13 +68,18 @@ def _cpu_s(pids):
     return t
 
 
-def main():
+def main(delays: int = 64):
     from rths import sil, sweep as S
     from rths.groundmotion import find_ground_motion_dir
     from rths.sweep import plan as P
     gm = find_ground_motion_dir(ROOT) or find_ground_motion_dir(Path("/work/main"))
-    print("## Sweeps\n")
-    print("`rths sweep` (tests/bench/bench_sweep.py).\n")
+    if delays == 64:
+        print("## Sweeps\n")
+        print("`rths sweep` (tests/bench/bench_sweep.py).\n")
+    else:
+        print(f"\n### The same sweep with {5 * delays} cases (5 periods x {delays} delays): throughput "
+              "with the fixed costs of a sweep (cluster warm-up aside: submit, the first and last "
+              "tasks, the results table, ~40 ms) spread over more cases\n")
     if gm is None:
         print("(skipped: shared ground motions not found; set RTHS_GM_DIR)")
         return 0
@@ -82,7 +87,7 @@ def main():
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     p = tmp / "bench.toml"
     p.write_text(SWEEP.format(base=ROOT / "hil" / "scenarios" / "sweep_base_sdof.toml",
-                              gm=gm / "elCentro.AT2"))
+                              gm=gm / "elCentro.AT2", delays=delays))
     load0 = load()
     t0 = time.perf_counter()
     sw = S.load_sweep(p, out=tmp / "out")
@@ -169,7 +174,7 @@ def main():
                                  others=others, load=la, ours=(c1 - c0) / r.wall_s))
     best = {nw: min(runs[nw], key=lambda x: x["wall"]) for nw in (1, 2)}
     w1 = best[1]["wall"] / n
-    print(f"{n} cases (SDOF, 3 s of El Centro at 1024 Hz, KR-alpha, 5 periods x 64 delays 0-14 ms); "
+    print(f"{n} cases (SDOF, 3 s of El Centro at 1024 Hz, KR-alpha, 5 periods x {delays} delays 0-14 ms); "
           f"load average (1, 5, 15 min) {load0} at the start, {load()} at the end, on "
           f"{os.cpu_count()} cores (shared machine: other engineers' builds and tests); "
           f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.\n")
@@ -223,6 +228,8 @@ def main():
             ow = f"{1000 * x['own']:.2f}" if nw == 1 else ""
             print(f"| {k} | {nw} | {x['load']:.2f} | {x['wall']:.3f} | {n / x['wall']:.1f} | {1000 * x['sil']:.2f} "
                   f"| {ob} | {ow} | {100 * x['others']:.0f} | {x['ours']:.2f} |")
+    if delays != 64:
+        return 0
     print("\nThe overhead of a case is its patch (the base is compiled once per sweep), the generated "
           "validator, the encoder, the key figures (a task's cases in three phases: every blob, the "
           "runs back to back, the figures), and its share of the Dask task round trip (tasks of 32 "
@@ -234,4 +241,5 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # 320 cases (the sweep of earlier runs of this bench), then 1280 (steady-state throughput)
+    sys.exit(main(64) or main(256))

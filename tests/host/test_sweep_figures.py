@@ -156,7 +156,7 @@ def test_key_figures_equal_the_reference_on_the_bench_sweep(tmp_path, gm_dir):
     sys.path.insert(0, str(ROOT / "tests" / "bench"))
     import bench_sweep
     p = tmp_path / "bench.toml"
-    p.write_text(bench_sweep.SWEEP.format(base=ROOT / "hil" / "scenarios" / "sweep_base_sdof.toml",
+    p.write_text(bench_sweep.SWEEP.format(delays=64, base=ROOT / "hil" / "scenarios" / "sweep_base_sdof.toml",
                                           gm=gm_dir / "elCentro.AT2"))
     sw = S.load_sweep(p, out=tmp_path / "out")
     assert len(sw.cases) == 320 and not sw.plan.full
