@@ -33,11 +33,11 @@ base = "{base}"
 "ground_motion.file" = "{gm}"
 [[axis]]
 kind = "period"
-values = ["0.3 s", "0.5 s", "0.8 s", "1.2 s", "2 s"]
+values = [{periods}]
 zeta = 0.02
 [[axis]]
 kind = "delay"
-linspace = ["0 ms", "14 ms", {delays}]
+linspace = ["0 ms", "14 ms", 64]
 """
 
 def load():
@@ -68,16 +68,21 @@ def _cpu_s(pids):
     return t
 
 
-def main(delays: int = 64):
+PERIODS_320 = ["0.3 s", "0.5 s", "0.8 s", "1.2 s", "2 s"]
+PERIODS_1280 = [f"{0.3 + 0.1 * k:.1f} s" for k in range(20)]   # 0.3-2.2 s
+
+
+def main(periods=PERIODS_320):
     from rths import sil, sweep as S
     from rths.groundmotion import find_ground_motion_dir
     from rths.sweep import plan as P
     gm = find_ground_motion_dir(ROOT) or find_ground_motion_dir(Path("/work/main"))
-    if delays == 64:
+    np_ = len(periods)
+    if periods is PERIODS_320:
         print("## Sweeps\n")
         print("`rths sweep` (tests/bench/bench_sweep.py).\n")
     else:
-        print(f"\n### The same sweep with {5 * delays} cases (5 periods x {delays} delays): throughput "
+        print(f"\n### The same sweep with {64 * np_} cases ({np_} periods 0.3-2.2 s x 64 delays): throughput "
               "with the fixed costs of a sweep (cluster warm-up aside: submit, the first and last "
               "tasks, the results table, ~40 ms) spread over more cases\n")
     if gm is None:
@@ -87,7 +92,7 @@ def main(delays: int = 64):
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     p = tmp / "bench.toml"
     p.write_text(SWEEP.format(base=ROOT / "hil" / "scenarios" / "sweep_base_sdof.toml",
-                              gm=gm / "elCentro.AT2", delays=delays))
+                              gm=gm / "elCentro.AT2", periods=", ".join(f'"{x}"' for x in periods)))
     load0 = load()
     t0 = time.perf_counter()
     sw = S.load_sweep(p, out=tmp / "out")
@@ -174,7 +179,7 @@ def main(delays: int = 64):
                                  others=others, load=la, ours=(c1 - c0) / r.wall_s))
     best = {nw: min(runs[nw], key=lambda x: x["wall"]) for nw in (1, 2)}
     w1 = best[1]["wall"] / n
-    print(f"{n} cases (SDOF, 3 s of El Centro at 1024 Hz, KR-alpha, 5 periods x {delays} delays 0-14 ms); "
+    print(f"{n} cases (SDOF, 3 s of El Centro at 1024 Hz, KR-alpha, {np_} periods x 64 delays 0-14 ms); "
           f"load average (1, 5, 15 min) {load0} at the start, {load()} at the end, on "
           f"{os.cpu_count()} cores (shared machine: other engineers' builds and tests); "
           f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.\n")
@@ -228,7 +233,7 @@ def main(delays: int = 64):
             ow = f"{1000 * x['own']:.2f}" if nw == 1 else ""
             print(f"| {k} | {nw} | {x['load']:.2f} | {x['wall']:.3f} | {n / x['wall']:.1f} | {1000 * x['sil']:.2f} "
                   f"| {ob} | {ow} | {100 * x['others']:.0f} | {x['ours']:.2f} |")
-    if delays != 64:
+    if periods is not PERIODS_320:
         return 0
     print("\nThe overhead of a case is its patch (the base is compiled once per sweep), the generated "
           "validator, the encoder, the key figures (a task's cases in three phases: every blob, the "
@@ -242,4 +247,4 @@ def main(delays: int = 64):
 
 if __name__ == "__main__":
     # 320 cases (the sweep of earlier runs of this bench), then 1280 (steady-state throughput)
-    sys.exit(main(64) or main(256))
+    sys.exit(main(PERIODS_320) or main(PERIODS_1280))

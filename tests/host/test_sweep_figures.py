@@ -156,7 +156,7 @@ def test_key_figures_equal_the_reference_on_the_bench_sweep(tmp_path, gm_dir):
     sys.path.insert(0, str(ROOT / "tests" / "bench"))
     import bench_sweep
     p = tmp_path / "bench.toml"
-    p.write_text(bench_sweep.SWEEP.format(delays=64, base=ROOT / "hil" / "scenarios" / "sweep_base_sdof.toml",
+    p.write_text(bench_sweep.SWEEP.format(periods=", ".join(f'"{x}"' for x in bench_sweep.PERIODS_320), base=ROOT / "hil" / "scenarios" / "sweep_base_sdof.toml",
                                           gm=gm_dir / "elCentro.AT2"))
     sw = S.load_sweep(p, out=tmp_path / "out")
     assert len(sw.cases) == 320 and not sw.plan.full
@@ -180,3 +180,15 @@ def test_key_figures_equal_the_reference_on_the_bench_sweep(tmp_path, gm_dir):
             ticks = math.ceil(round((c.params["delay"] + dt) / dt, 6))
             assert abs(got["J1"] - 1000 * ticks * dt) <= 1000 * dt + 1e-9
     assert n_stable >= 200
+
+
+def test_plan_cache_never_returns_another_plan_under_the_same_token():
+    """A worker keeps the last plans it unpickled by token: a token reused for another
+    plan (two sweeps on the same long-lived workers with a caller's fixed token) must get
+    its own plan, not the stale one (found by bench_sweep: 960 of 1280 cases ERROR)."""
+    import pickle
+    from rths.sweep import plan as P
+    a, b = pickle.dumps({"plan": 1}), pickle.dumps({"plan": 2})
+    assert P.cached("same-token", a) == {"plan": 1}
+    assert P.cached("same-token", b) == {"plan": 2}
+    assert P.cached("same-token", a) == {"plan": 1}

@@ -320,11 +320,14 @@ def pack(plan: Plan) -> bytes:
 
 
 def cached(token: str, packed: bytes) -> Plan:
-    """The plan of `token` in this process (unpickled once; the last 4 kept)."""
-    p = _CACHE.get(token)
+    """The plan of `token` in this process (unpickled once; the last 4 kept).  Keyed by
+    the token and a checksum of the bytes too: a token reused for another plan (a caller's
+    fixed token, two sweeps on the same long-lived workers) never gets the stale one."""
+    key = (token, len(packed), zlib.adler32(packed))
+    p = _CACHE.get(key)
     if p is None:
         p = pickle.loads(packed)
         if len(_CACHE) >= 4:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[token] = p
+        _CACHE[key] = p
     return p
