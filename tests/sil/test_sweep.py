@@ -444,9 +444,10 @@ def test_driver_killed_keeps_finished_cases(cluster, tmp_path):
     """SIGKILL of the `rths sweep` process mid-sweep: every case it had written survives,
     the rerun computes exactly the others."""
     import pyarrow.parquet as pq
-    # 8 s cases (~20 ms each): the first parts come ~0.1 s before the end (the last tasks
-    # are the small ones, batch_sizes), time enough to kill the driver between the two
-    p = write_sweep(tmp_path, dur="8 s")
+    # 30 s cases (~60-80 ms each): the first parts come ~0.4 s before the end (the last
+    # tasks are the small ones, batch_sizes), time enough to kill the driver between the
+    # two even on an idle machine (with 8 s cases it sometimes wrote all 20 first)
+    p = write_sweep(tmp_path, dur="30 s")
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT / "host"), RTHS_GM_DIR=str(GM_DIR))
     drv = subprocess.Popen([sys.executable, "-m", "rths.cli", "sweep", str(p), "--scheduler", cluster,
