@@ -1,6 +1,7 @@
 """Indices on synthetic signals with a known delay and amplitude error."""
 import numpy as np
 import pytest
+from conftest import j1_loop
 
 from rths import indices as ix
 
@@ -101,21 +102,6 @@ def test_summary_keys(delayed):
 
 
 # ---- J1 by one correlation pass (indices._lag_corr) vs the lag-by-lag loop --------------
-def _j1_loop(x_t, x_m, max_lag=49):
-    """The reference of J1 (the first implementation, ed3767b): every lag by two passes,
-    the first lag with the largest correlation wins."""
-    n = x_t.size
-    best, best_lag = -np.inf, 0
-    for lag in range(max_lag + 1):
-        a = x_m[lag:] - x_m[lag:].mean()
-        b = x_t[:n - lag] - x_t[:n - lag].mean()
-        den = np.sqrt(np.dot(a, a) * np.dot(b, b))
-        r = np.dot(a, b) / den if den > 0 else -np.inf
-        if r > best:
-            best, best_lag = r, lag
-    return best_lag
-
-
 @pytest.mark.parametrize("k", [0, 1, 2, 7, 13, 30, 48, 49])
 def test_j1_of_a_pure_delay_of_k_samples_is_k_over_fs(k):
     """x_m(i) = x_t(i - k) exactly (broadband signal, no leakage): J1 = k / fs."""
@@ -124,7 +110,7 @@ def test_j1_of_a_pure_delay_of_k_samples_is_k_over_fs(k):
     src = np.cumsum(rng.standard_normal(n + k))        # a random walk: broadband, correlated
     xt, xm = src[k:], src[:n]                           # xm(i) = src(i) = xt(i - k)
     assert ix.tracking_delay(xt, xm, DT) == k * DT      # exact: k samples, one sample resolution
-    assert _j1_loop(xt, xm) == k
+    assert j1_loop(xt, xm) == k
 
 
 def test_j1_equals_the_lag_by_lag_loop():
@@ -146,7 +132,7 @@ def test_j1_equals_the_lag_by_lag_loop():
     x = np.sin(2 * np.pi * 2 * t[:1000])
     cases.append((x + 1e6, x + 1e6))                                             # a large offset
     for xt, xm in cases:
-        assert ix.tracking_delay(xt, xm, DT) == _j1_loop(xt, xm) * DT
+        assert ix.tracking_delay(xt, xm, DT) == j1_loop(xt, xm) * DT
     with pytest.raises(ValueError):
         ix.tracking_delay(np.ones(51), np.ones(51), DT)
 

@@ -11,24 +11,12 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import j1_loop
 
 from rths import indices as ix
 from rths.sweep import figures as F
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _j1_loop(x_t, x_m, max_lag=49):
-    n = x_t.size
-    best, best_lag = -np.inf, 0
-    for lag in range(max_lag + 1):
-        a = x_m[lag:] - x_m[lag:].mean()
-        b = x_t[:n - lag] - x_t[:n - lag].mean()
-        den = np.sqrt(np.dot(a, a) * np.dot(b, b))
-        r = np.dot(a, b) / den if den > 0 else -np.inf
-        if r > best:
-            best, best_lag = r, lag
-    return best_lag
 
 
 def reference_figures(out, desc):
@@ -66,7 +54,7 @@ def reference_figures(out, desc):
         if np.all(np.isfinite(xd)) and np.all(np.isfinite(xm)) and np.max(np.abs(xd)) > 0:
             fig["npe"] = ix.npe(xd, xm)
             fig["rms"] = ix.rms(xd, xm)
-            fig["J1"] = 1000.0 * (_j1_loop(xd, xm) * (1.0 / out["rate_hz"]))
+            fig["J1"] = 1000.0 * (j1_loop(xd, xm) * (1.0 / out["rate_hz"]))
             fig["J2"] = 100.0 * float(np.std(xm - xd) / np.std(xd))
             fig["J3"] = 100.0 * float(np.max(np.abs(xm - xd)) / np.max(np.abs(xd)))
     else:
