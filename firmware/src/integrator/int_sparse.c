@@ -278,7 +278,7 @@ rths_status rths_int_sp_predict(rths_int_sp *it, double *restrict u_next) {
 
 /* The displacement-weighted correct with the load at the evaluation point (OpenSees'
  * KRAlphaExplicit form, the FE path's default), in two fused passes: b = F - Q - p with
- * the finiteness of F and Q and their copies into the new bank; after the solve the
+ * the finiteness of F and Q and their copies into the bank of the step in progress; after the solve the
  * update of q, p, a with the finiteness of q and p.  Explicit vectors keep both passes
  * vectorized with the checks in them (x - x is 0 for finite x, NaN otherwise: a lane-wise
  * sum is 0 exactly when all were finite, in any order).  The same values as the general
